@@ -144,7 +144,7 @@ def angles(t, omega_c, pl_e, pl_eps, pl_w, br_real, trig, ecx, ecy, cage_c, cage
         cage_s[j] = math.sin(a)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotate_angles(rot, pl_e, trig, ecx, ecy, cage_c, cage_s):
     """Advance the angles of :func:`angles` by one step: multiply each
     (cos, sin) pair by the step's rotation ``rot`` (cos, sin pairs in the
@@ -324,22 +324,79 @@ def bearing_force_kernel(ex, ey, vx, vy, cage_angle, n_elements, clearance, kn, 
     return fx - damping * vx, fy - damping * vy
 
 
-# fused multiply-add and reassociation only: no finite-math assumptions, as
-# the bearing-table fallback tests for NaN
-@njit(cache=True, fastmath={"contract", "reassoc"})
-def accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_state, minv,
-                  mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0,
-                  mesh_freq, mesh_c, mesh_backlash,
-                  br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const):
-    """Generalised accelerations ``acc`` (in place) at time ``t`` s.
+#: fused multiply-add and reassociation only: no finite-math assumptions, as
+#: the bearing-table fallback tests for NaN.  The force kernel is inlined
+#: (numba IR inlining) into the Verlet loop, which is lowered with the
+#: caller's flags, so the loop carries the same ones.
+_FASTMATH = {"contract", "reassoc"}
 
-    ``trig, ecx, ecy, cage_c, cage_s`` hold the angles at ``t`` (see
-    :func:`angles`); ``br_state`` the bearings' search starts
-    (:func:`rolling_force`);
-    ``mesh_force[nm, 2]`` receives the working- and
-    back-flank contact forces (N, >= 0).  Equations: DESIGN.md "Physics";
-    :mod:`planetvib.sim._system` for the mesh deflection.
-    """
+
+@njit(cache=True, inline="always")
+def _table_gather(a, b, clearance, inv_h, inv_dth, n_el, tab, t):
+    """Bilinear look-up in force table ``t`` at the projected deflection
+    (a, b) in the cage frame (see :func:`rolling_force_table`).  Returns the
+    force (gx, gy) in the frame of element ``j0`` and ``j0``; ``gx`` is NaN
+    beyond the table; ``inv_h = 1 / h_rho``, ``inv_dth = Z / (2 pi)``."""
+    rho = math.sqrt(a * a + b * b)
+    x = (rho - clearance) * inv_h
+    n_rho = tab.shape[1]
+    if x >= n_rho - 1:
+        return math.nan, math.nan, 0
+    i = int(x)
+    wx = x - i
+    u = math.atan2(b, a) * inv_dth  # element sectors, [-Z/2, Z/2]
+    if u < 0.0:
+        u += n_el
+    j0 = int(u)
+    if j0 >= n_el:
+        j0 = n_el - 1
+    n_th = tab.shape[2]
+    y = (u - j0) * (n_th - 1)
+    k = int(y)
+    if k >= n_th - 1:
+        k = n_th - 2
+    wy = y - k
+    w00 = (1.0 - wx) * (1.0 - wy)
+    w10 = wx * (1.0 - wy)
+    w01 = (1.0 - wx) * wy
+    w11 = wx * wy
+    gx = w00 * tab[t, i, k, 0] + w10 * tab[t, i + 1, k, 0] + w01 * tab[t, i, k + 1, 0] + w11 * tab[t, i + 1, k + 1, 0]
+    gy = w00 * tab[t, i, k, 1] + w10 * tab[t, i + 1, k, 1] + w01 * tab[t, i, k + 1, 1] + w11 * tab[t, i + 1, k + 1, 1]
+    return gx, gy, j0
+
+
+@njit(cache=True)
+def bearing_aux(br_int, br_real):
+    """Per-bearing constants of the force kernel, computed once per kernel
+    call: ``[:, 0]`` = 1 / (table deflection step), ``[:, 1]`` = Z / (2 pi)."""
+    nb = br_int.shape[0]
+    aux = np.zeros((nb, 2))
+    for j in range(nb):
+        if br_int[j, 5] >= 0 and br_real[j, 9] > 0.0:
+            aux[j, 0] = 1.0 / br_real[j, 9]
+        if br_int[j, 4] > 0:
+            aux[j, 1] = br_int[j, 4] / (2.0 * math.pi)
+    return aux
+
+
+@njit(cache=True, inline="always")
+def _model(minv, mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c,
+           mesh_backlash, br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const):
+    """The system's arrays as one tuple for :func:`_accelerations`, with the
+    per-bearing constants of :func:`bearing_aux` appended."""
+    return (minv, mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c,
+            mesh_backlash, br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const,
+            bearing_aux(br_int, br_real))
+
+
+@njit(cache=True, inline="always")
+def _accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_state, model):
+    """The body of :func:`accelerations`, inlined into the integrators'
+    loops (no call, no array views).  ``model`` is the tuple of
+    :func:`_model`.  (Python compiles a call of more than 30 arguments to a
+    ``*args`` call, which numba cannot inline: hence the tuple.)"""
+    (minv, mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c,
+     mesh_backlash, br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const, br_aux) = model
     n = q.shape[0]
     cp = trig[0]
     sp = trig[1]
@@ -348,14 +405,31 @@ def accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_s
 
     nm = mesh_body.shape[0]
     for m in range(nm):
-        k = _point(mesh_table, m, mesh_phase0[m] + mesh_freq[m] * t)
-        ba = mesh_body[m, 0]
-        bb = mesh_body[m, 1]
+        ba = 3 * mesh_body[m, 0]
+        bb = 3 * mesh_body[m, 1]
+        cena = mesh_central[m, 0] == 1
+        cenb = mesh_central[m, 1] == 1
+        pa = mesh_exc[m, 0]
+        pb = mesh_exc[m, 1]
+        qa0 = q[ba]
+        qa1 = q[ba + 1]
+        qa2 = q[ba + 2]
+        qb0 = q[bb]
+        qb1 = q[bb + 1]
+        qb2 = q[bb + 2]
+        # force on A and B summed over both flanks (B's coefficients carry the sign)
+        fax = 0.0
+        fay = 0.0
+        fat = 0.0
+        fbx = 0.0
+        fby = 0.0
+        fbt = 0.0
+        k = -1.0  # stiffness, looked up once a flank touches
         for fl in range(2):
             # projections of both sides (central members turned by the carrier angle)
             c0 = mesh_coef[m, fl, 0, 0]
             c1 = mesh_coef[m, fl, 0, 1]
-            if mesh_central[m, 0] == 1:
+            if cena:
                 pxa = cp * c0 - sp * c1
                 pya = sp * c0 + cp * c1
             else:
@@ -364,41 +438,46 @@ def accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_s
             arma = mesh_coef[m, fl, 0, 2]
             c0 = mesh_coef[m, fl, 1, 0]
             c1 = mesh_coef[m, fl, 1, 1]
-            if mesh_central[m, 1] == 1:
+            if cenb:
                 pxb = cp * c0 - sp * c1
                 pyb = sp * c0 + cp * c1
             else:
                 pxb = c0
                 pyb = c1
             armb = mesh_coef[m, fl, 1, 2]
-            d = (pxa * q[3 * ba] + pya * q[3 * ba + 1] + arma * q[3 * ba + 2]
-                 + pxb * q[3 * bb] + pyb * q[3 * bb + 1] + armb * q[3 * bb + 2])
-            dv = (pxa * v[3 * ba] + pya * v[3 * ba + 1] + arma * v[3 * ba + 2]
-                  + pxb * v[3 * bb] + pyb * v[3 * bb + 1] + armb * v[3 * bb + 2])
+            d = pxa * qa0 + pya * qa1 + arma * qa2 + pxb * qb0 + pyb * qb1 + armb * qb2
             # the eccentric planet's tooth surface is displaced by e along the
             # line of action: + on side A, - on side B (paper Eqs. 21-22)
-            p = mesh_exc[m, 0]
-            if p >= 0:
-                d += ecx[p] * mesh_n[m, fl, 0] + ecy[p] * mesh_n[m, fl, 1]
-            p = mesh_exc[m, 1]
-            if p >= 0:
-                d -= ecx[p] * mesh_n[m, fl, 0] + ecy[p] * mesh_n[m, fl, 1]
+            if pa >= 0:
+                d += ecx[pa] * mesh_n[m, fl, 0] + ecy[pa] * mesh_n[m, fl, 1]
+            if pb >= 0:
+                d -= ecx[pb] * mesh_n[m, fl, 0] + ecy[pb] * mesh_n[m, fl, 1]
             # flank 0 (working) touches for d > 0; flank 1 (back) once the
-            # backlash has closed
+            # backlash has closed; an open flank needs neither the rate nor
+            # the stiffness
             gap = d if fl == 0 else d - mesh_backlash[m]
             f = 0.0
             if gap > 0.0:
+                if k < 0.0:
+                    k = _point(mesh_table, m, mesh_phase0[m] + mesh_freq[m] * t)
+                dv = (pxa * v[ba] + pya * v[ba + 1] + arma * v[ba + 2]
+                      + pxb * v[bb] + pyb * v[bb + 1] + armb * v[bb + 2])
                 f = k * gap + mesh_c[m] * dv
                 if f < 0.0:
                     f = 0.0  # a contact cannot pull
+                fax += f * pxa
+                fay += f * pya
+                fat += f * arma
+                fbx += f * pxb
+                fby += f * pyb
+                fbt += f * armb
             mesh_force[m, fl] = f
-            if f != 0.0:
-                acc[3 * ba] -= f * pxa
-                acc[3 * ba + 1] -= f * pya
-                acc[3 * ba + 2] -= f * arma
-                acc[3 * bb] -= f * pxb
-                acc[3 * bb + 1] -= f * pyb
-                acc[3 * bb + 2] -= f * armb
+        acc[ba] -= fax
+        acc[ba + 1] -= fay
+        acc[ba + 2] -= fat
+        acc[bb] -= fbx
+        acc[bb + 1] -= fby
+        acc[bb + 2] -= fbt
 
     nb = br_int.shape[0]
     for j in range(nb):
@@ -439,12 +518,28 @@ def accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_s
         else:
             fx = math.nan
             fy = 0.0
-            if br_int[j, 5] >= 0:
-                fx, fy = rolling_force_table(ex, ey, cage_c[j], cage_s[j], br_int[j, 4], br_real[j, 5],
-                                             br_real[j, 6], br_cos[j], br_sin[j], br_tab, br_int[j, 5],
-                                             br_real[j, 9])
+            ct = cage_c[j]
+            st = cage_s[j]
+            tb = br_int[j, 5]
+            if tb >= 0:
+                # the tabulated sum (:func:`rolling_force_table`)
+                cos_alpha = br_real[j, 6]
+                clearance = br_real[j, 5]
+                a = (ex * ct + ey * st) * cos_alpha
+                b = (ey * ct - ex * st) * cos_alpha
+                if a * a + b * b <= clearance * clearance:
+                    fx = 0.0
+                else:
+                    gx, gy, j0 = _table_gather(a, b, clearance, br_aux[j, 0], br_aux[j, 1], br_int[j, 4], br_tab, tb)
+                    if gx == gx:
+                        # element j0's frame -> cage frame -> outer frame
+                        cj = br_cos[j, j0]
+                        sj = br_sin[j, j0]
+                        gx, gy = cj * gx - sj * gy, sj * gx + cj * gy
+                        fx = ct * gx - st * gy
+                        fy = st * gx + ct * gy
             if fx != fx:  # no table, or beyond it: the exact sum
-                fx, fy = rolling_force(ex, ey, cage_c[j], cage_s[j], br_int[j, 4], kind, br_real[j, 5],
+                fx, fy = rolling_force(ex, ey, ct, st, br_int[j, 4], kind, br_real[j, 5],
                                        br_real[j, 3], br_real[j, 4], br_real[j, 6], br_cos[j], br_sin[j],
                                        br_state, j)
         fx -= br_real[j, 7] * vx
@@ -466,7 +561,33 @@ def accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_s
         acc[i] *= minv[i]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+def accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_state, minv,
+                  mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0,
+                  mesh_freq, mesh_c, mesh_backlash,
+                  br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const):
+    """Generalised accelerations ``acc`` (in place) at time ``t`` s.
+
+    ``trig, ecx, ecy, cage_c, cage_s`` hold the angles at ``t`` (see
+    :func:`angles`); ``br_state`` the bearings' search starts
+    (:func:`rolling_force`);
+    ``mesh_force[nm, 2]`` receives the working- and
+    back-flank contact forces (N, >= 0).  Equations: DESIGN.md "Physics";
+    :mod:`planetvib.sim._system` for the mesh deflection.
+    """
+    model = _model(minv, mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq,
+                   mesh_c, mesh_backlash, br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+    _accelerations_of(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_state, model)
+
+
+@njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
+def _accelerations_of(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_state, model):
+    """:func:`accelerations` on the tuple of :func:`_model` (built once per
+    kernel call), not inlined: the RK4 kernel's four evaluations per step."""
+    _accelerations(t, q, v, acc, mesh_force, trig, ecx, ecy, cage_c, cage_s, br_state, model)
+
+
+@njit(cache=True, inline="always")
 def _record(step, rec_start, out_dof, out_acc, out_q, a, q, mf, mesh_force_out, force_stride):
     if step >= rec_start:
         k = step - rec_start
@@ -489,7 +610,7 @@ def _scratch(nm, npl, nb):
             np.zeros(nb, np.int64))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FASTMATH, error_model="numpy")
 def integrate_verlet(q0, v0, t0, dt, n_steps, rec_start, out_dof, out_acc, out_q, minv, omega_c,
                      mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0,
                      mesh_freq, mesh_c, mesh_backlash, pl_e, pl_eps, pl_w,
@@ -515,6 +636,8 @@ def integrate_verlet(q0, v0, t0, dt, n_steps, rec_start, out_dof, out_acc, out_q
     an = np.empty(n)
     vp = np.empty(n)
     mf, trig, ecx, ecy, cage_c, cage_s, br_state = _scratch(nm, npl, nb)
+    model = _model(minv, mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq,
+                   mesh_c, mesh_backlash, br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
     rot = np.empty((1 + npl + nb, 2))
     rot[0, 0] = math.cos(omega_c * dt)
     rot[0, 1] = math.sin(omega_c * dt)
@@ -525,22 +648,19 @@ def integrate_verlet(q0, v0, t0, dt, n_steps, rec_start, out_dof, out_acc, out_q
         rot[1 + npl + j, 0] = math.cos(br_real[j, 8] * dt)
         rot[1 + npl + j, 1] = math.sin(br_real[j, 8] * dt)
     angles(t0, omega_c, pl_e, pl_eps, pl_w, br_real, trig, ecx, ecy, cage_c, cage_s)
-    accelerations(t0, q, v, a, mf, trig, ecx, ecy, cage_c, cage_s, br_state, minv, mesh_body, mesh_central, mesh_coef,
-                  mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c, mesh_backlash,
-                  br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+    _accelerations(t0, q, v, a, mf, trig, ecx, ecy, cage_c, cage_s, br_state, model)
+    h2 = 0.5 * dt * dt
     for step in range(n_steps):
         t = t0 + step * dt
         _record(step, rec_start, out_dof, out_acc, out_q, a, q, mf, mesh_force_out, force_stride)
         for i in range(n):
-            q[i] += dt * v[i] + 0.5 * dt * dt * a[i]
+            q[i] += dt * v[i] + h2 * a[i]
             vp[i] = v[i] + dt * a[i]
         if (step + 1) % RESYNC == 0:
             angles(t + dt, omega_c, pl_e, pl_eps, pl_w, br_real, trig, ecx, ecy, cage_c, cage_s)
         else:
             rotate_angles(rot, pl_e, trig, ecx, ecy, cage_c, cage_s)
-        accelerations(t + dt, q, vp, an, mf, trig, ecx, ecy, cage_c, cage_s, br_state, minv, mesh_body, mesh_central,
-                      mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c, mesh_backlash,
-                      br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+        _accelerations(t + dt, q, vp, an, mf, trig, ecx, ecy, cage_c, cage_s, br_state, model)
         for i in range(n):
             v[i] += 0.5 * dt * (a[i] + an[i])
             a[i] = an[i]
@@ -571,36 +691,30 @@ def integrate_rk4(q0, v0, t0, dt, n_steps, rec_start, out_dof, out_acc, out_q, m
     v2 = np.empty(n)
     v3 = np.empty(n)
     mf, trig, ecx, ecy, cage_c, cage_s, br_state = _scratch(nm, npl, nb)
+    model = _model(minv, mesh_body, mesh_central, mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq,
+                   mesh_c, mesh_backlash, br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
     h2 = 0.5 * dt
     for step in range(n_steps):
         t = t0 + step * dt
         angles(t, omega_c, pl_e, pl_eps, pl_w, br_real, trig, ecx, ecy, cage_c, cage_s)
-        accelerations(t, q, v, a1, mf, trig, ecx, ecy, cage_c, cage_s, br_state, minv, mesh_body, mesh_central, mesh_coef,
-                      mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c, mesh_backlash,
-                      br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+        _accelerations_of(t, q, v, a1, mf, trig, ecx, ecy, cage_c, cage_s, br_state, model)
         _record(step, rec_start, out_dof, out_acc, out_q, a1, q, mf, mesh_force_out, force_stride)
         for i in range(n):
             qt[i] = q[i] + h2 * v[i]
             vt[i] = v[i] + h2 * a1[i]
         v2[:] = vt
         angles(t + h2, omega_c, pl_e, pl_eps, pl_w, br_real, trig, ecx, ecy, cage_c, cage_s)
-        accelerations(t + h2, qt, vt, a2, mf, trig, ecx, ecy, cage_c, cage_s, br_state, minv, mesh_body, mesh_central,
-                      mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c, mesh_backlash,
-                      br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+        _accelerations_of(t + h2, qt, vt, a2, mf, trig, ecx, ecy, cage_c, cage_s, br_state, model)
         for i in range(n):
             qt[i] = q[i] + h2 * v2[i]
             vt[i] = v[i] + h2 * a2[i]
         v3[:] = vt
-        accelerations(t + h2, qt, vt, a3, mf, trig, ecx, ecy, cage_c, cage_s, br_state, minv, mesh_body, mesh_central,
-                      mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c, mesh_backlash,
-                      br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+        _accelerations_of(t + h2, qt, vt, a3, mf, trig, ecx, ecy, cage_c, cage_s, br_state, model)
         for i in range(n):
             qt[i] = q[i] + dt * v3[i]
             vt[i] = v[i] + dt * a3[i]
         angles(t + dt, omega_c, pl_e, pl_eps, pl_w, br_real, trig, ecx, ecy, cage_c, cage_s)
-        accelerations(t + dt, qt, vt, a4, mf, trig, ecx, ecy, cage_c, cage_s, br_state, minv, mesh_body, mesh_central,
-                      mesh_coef, mesh_exc, mesh_n, mesh_table, mesh_phase0, mesh_freq, mesh_c, mesh_backlash,
-                      br_int, br_real, br_cos, br_sin, br_tab, sup_k, sup_c, f_const)
+        _accelerations_of(t + dt, qt, vt, a4, mf, trig, ecx, ecy, cage_c, cage_s, br_state, model)
         for i in range(n):
             q[i] += dt / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + vt[i])
             v[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
