@@ -34,7 +34,9 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message):  # pragma: no cover - exercised through the CLI tests
         self.print_usage(sys.stderr)
-        self.exit(EXIT_USAGE, f"planetvib {self.prog.split()[-1]}: error: {message}\n")
+        # the top-level parser reports unknown arguments of every command as itself
+        name = " ".join(["planetvib"] + self.prog.split()[1:][-1:])
+        self.exit(EXIT_USAGE, f"{name}: error: {message}\n")
 
 
 def _positive_int(name):
@@ -47,6 +49,19 @@ def _positive_int(name):
             raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
         return v
     return conv
+
+
+#: the schemes of a dask scheduler address that a command line can reach
+_SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
+def _scheduler_address(text):
+    """tcp://HOST:PORT (or HOST:PORT): checked here, since dask raises a bare ValueError on a malformed one."""
+    scheme, sep, rest = text.rpartition("://")
+    host, colon, port = rest.rpartition(":")
+    if (sep and scheme not in _SCHEDULER_SCHEMES) or not host or not port.isdigit():
+        raise argparse.ArgumentTypeError(f"--scheduler must be a dask scheduler address tcp://HOST:PORT, got {text!r}")
+    return text
 
 
 def _add_read_args(p) -> None:
@@ -106,7 +121,11 @@ def _kinematics(args):
     if any(v is not None for v in given) or args.planet_hz:
         if args.mesh_hz is None or args.carrier_hz is None:
             raise ConfigError("--mesh-hz/--carrier-hz", given, "both, when either is given")
-        planets = [float(x) for x in args.planet_hz.split(",")] if args.planet_hz else []
+        try:
+            planets = [float(x) for x in args.planet_hz.split(",")] if args.planet_hz else []
+        except ValueError:
+            raise ConfigError("--planet-hz", args.planet_hz, "planet rotation frequencies in Hz, comma-separated "
+                              "(one per planet set)") from None
         return Kinematics.from_values(mesh_hz=args.mesh_hz, carrier_hz=args.carrier_hz, planet_hz=planets)
     if args.preset:
         if args.speed is None:
@@ -148,9 +167,14 @@ def _parse_bins(text):
             edges.append(float(e))
         except ValueError:
             raise ConfigError("--bins", e, "a lower edge in µm") from None
+        if not math.isfinite(edges[-1]):
+            raise ConfigError("--bins", e, "a finite lower edge in µm")
         names.append(n.strip())
-    return SeverityBins(names=tuple(names), edges_um=tuple(edges),
-                        ranges_um=tuple((lo, hi) for lo, hi in zip(edges, edges[1:] + [math.inf])))
+    try:
+        return SeverityBins(names=tuple(names), edges_um=tuple(edges),
+                            ranges_um=tuple((lo, hi) for lo, hi in zip(edges, edges[1:] + [math.inf])))
+    except ConfigError as exc:
+        raise ConfigError("--bins", text, exc.expected, "e.g. none:0,mild:5,moderate:35,severe:65") from None
 
 
 def _read_features(path):
@@ -262,7 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keep the preset's eccentricity directions (the paper's Fig. 5) instead of random phases")
     g.add_argument("--base-seed", type=int, default=0, help="seed of all draws (default 0)")
     g.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="local worker processes (default 1)")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a dask.distributed cluster")
+    g.add_argument("--scheduler", type=_scheduler_address, metavar="tcp://HOST:PORT",
+                   help="run on a dask.distributed cluster")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
     ins = sub.add_parser("inspect", help="describe a recording or a dataset folder",
@@ -314,7 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_extraction_args(fe)
     _add_read_args(fe)
     fe.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="worker processes (default 1)")
-    fe.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a dask.distributed cluster")
+    fe.add_argument("--scheduler", type=_scheduler_address, metavar="tcp://HOST:PORT",
+                    help="run on a dask.distributed cluster")
     fe.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sc = sub.add_parser("score", help="score recordings with a trained detector",
@@ -595,7 +621,13 @@ def _cmd_generate(args) -> int:
         _output_folder(folder, "-o/--output")
     rep = generate_dataset(folder, spec, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet)
     print(f"{folder}: {rep.summary()}")
-    return 1 if rep.failed else 0
+    if rep.failed:
+        first = " ".join(str(rep.failed[0][1]).split())
+        print(f"planetvib generate: error: {len(rep.failed)} of {rep.planned} runs failed (the first: {first}); "
+              f"the finished runs are kept, 'planetvib generate --resume {folder}' retries the others",
+              file=sys.stderr)
+        return 1
+    return 0
 
 
 def _print_dataset(d: dict) -> None:
@@ -666,6 +698,17 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _nothing_readable(inputs, rep) -> ConfigError:
+    """Every input was skipped: one error that says why (the first file's reason)."""
+    hint = "every file was skipped"
+    if rep.skipped:
+        f, why = rep.skipped[0]
+        hint += f"; {f}: {' '.join(str(why).split())}"
+        if len(rep.skipped) > 1:
+            hint += f"; and {len(rep.skipped) - 1} more"
+    return ConfigError("inputs", inputs, "at least one readable recording", hint)
+
+
 @command("features")
 def _cmd_features(args) -> int:
     from planetvib.features import feature_table, save_features
@@ -682,7 +725,7 @@ def _cmd_features(args) -> int:
     df.attrs["extraction"] = {k: v for k, v in _extraction_options(args).items()}
     print(rep.summary())
     if rep.n_ok == 0:
-        raise ConfigError("inputs", args.inputs, "at least one readable recording", "every file was skipped")
+        raise _nothing_readable(args.inputs, rep)
     save_features(df, out)
     print(f"wrote {out}: {len(df)} windows x {sum('.' in c for c in df.columns)} features")
     return 0
@@ -698,10 +741,10 @@ def _cmd_score(args) -> int:
     if kin is not None:
         opts["kinematics"] = kin
     df, rep = feature_table(args.inputs, progress=False, read_options=_read_options(args), **opts)
+    if rep.n_ok == 0:
+        raise _nothing_readable(args.inputs, rep)
     for f, why in rep.skipped:
         print(f"planetvib score: skipped {f}: {why}", file=sys.stderr)
-    if rep.n_ok == 0:
-        raise ConfigError("inputs", args.inputs, "at least one readable recording", "every file was skipped")
     results = tm.score_files(df)
     if args.json:
         print(json.dumps(results, indent=1, allow_nan=False, default=str))
@@ -755,7 +798,7 @@ def _cmd_evaluate(args) -> int:
     if model.endswith(".skops") or Path(model).is_file():
         model = TrainedModel.from_file(model)
     if args.report:
-        Path(args.report).mkdir(parents=True, exist_ok=True)
+        _output_folder(args.report, "--report").mkdir(parents=True, exist_ok=True)
     rep = evaluate(df, model=model, target=args.target, group=args.group, bins=_parse_bins(args.bins),
                    feature_select=args.select, allow_window_split=args.allow_window_split,
                    report_dir=args.report, progress=not args.quiet)

@@ -31,6 +31,12 @@ def atomic_path(path, *, suffix: str | None = None):
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        # name the file the user knows (writers such as pyarrow's name none,
+        # and the temporary name is gone once this returns)
+        if exc.filename is None or str(exc.filename) == tmp:
+            exc.filename = str(path)
+        raise
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

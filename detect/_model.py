@@ -222,8 +222,10 @@ class TrainedModel:
             card["model_sha256"] = sha256(tmp)
             card["model_file"] = path.name
             text = json.dumps(card, indent=1, allow_nan=False, ensure_ascii=False)
-        with atomic_path(cp) as tmp:
-            tmp.write_text(text + "\n", encoding="utf-8")
+            # both written before either is renamed: a full disk while writing
+            # the card must not leave a new model beside the old card
+            with atomic_path(cp) as ctmp:
+                ctmp.write_text(text + "\n", encoding="utf-8")
         self.card = card
         return path, cp
 

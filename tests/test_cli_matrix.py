@@ -1,18 +1,28 @@
 """The command line under bad input: every command, missing, malformed and
 out-of-range arguments exit non-zero with one line that names the argument,
-and never a traceback (issue 8's matrix, for the commands of the simulation
-and dataset stages)."""
+and never a traceback (issue 8's matrix: the commands of the simulation and
+dataset stages, then features, score, train, evaluate, demo and presets).
+
+A case whose other arguments must be valid names its files as ``{rec}``,
+``{model}``, ... (see :func:`cli_files`); they are made once per module."""
 from __future__ import annotations
 
 import os
+import pickle
 import resource
+import shutil
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 from planetvib.cli.main import main
+
+GFD_CSV = Path(__file__).parent / "data" / "gfd" / "h30hz0.csv.gz"
 
 CASES = [
     # (argv, the argument the message must name)
@@ -54,11 +64,134 @@ CASES = [
     (["plot", "x.mcap"], "--output"),
     (["reproduce", "--jobs", "0"], "--jobs"),
     (["nonsense"], "COMMAND"),
+    # features: the recording is valid unless the case is about it
+    (["features"], "DATASET_OR_FILE"),
+    (["features", "{rec}"], "-o/--output"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-revs", "two"], "--window-revs"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-revs", "0", "--quiet"], "window_revs"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-revs", "2.5", "--quiet"], "window_revs"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-revs", "nan", "--quiet"], "window_revs"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-revs", "1000", "--quiet"], "--window-revs"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-s", "-1", "--quiet"], "window_s"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-s", "0.01", "--quiet"], "window_s"),
+    (["features", "{rec}", "-o", "f.parquet", "--sidebands", "x"], "--sidebands"),
+    (["features", "{rec}", "-o", "f.parquet", "--window-revs", "1", "--sidebands", "-1", "--quiet"], "sidebands"),
+    (["features", "{rec}", "-o", "f.parquet", "--jobs", "0"], "--jobs"),
+    (["features", "{rec}", "-o", "f.parquet", "--jobs", "two"], "--jobs"),
+    (["features", "{csv}", "-o", "f.parquet", "--quiet"], "--sample-rate"),
+    (["features", "{csv}", "-o", "f.parquet", "--sample-rate", "-1", "--quiet"], "--sample-rate"),
+    (["features", "{csv}", "-o", "f.parquet", "--sample-rate", "fast"], "--sample-rate"),
+    (["features", "no_such_file.mcap", "-o", "f.parquet", "--quiet"], "no_such_file.mcap"),
+    (["features", "{table}", "-o", "f.parquet", "--quiet"], "not a kind of recording"),
+    (["features", "{rec}", "-o", "/no/such/dir/f.parquet"], "--output"),
+    (["features", "{rec}", "-o", "."], "--output"),
+    (["features", "{rec}", "-o", "f.parquet", "--labels", "no_such.csv"], "--labels"),
+    (["features", "{rec}", "-o", "f.parquet", "--mesh-hz", "100"], "--mesh-hz/--carrier-hz"),
+    (["features", "{rec}", "-o", "f.parquet", "--mesh-hz", "-100", "--carrier-hz", "2"], "--mesh-hz"),
+    (["features", "{rec}", "-o", "f.parquet", "--mesh-hz", "100", "--carrier-hz", "2", "--planet-hz", "abc"],
+     "--planet-hz"),
+    (["features", "{rec}", "-o", "f.parquet", "--preset", "paper_compound"], "--speed"),
+    (["features", "{rec}", "-o", "f.parquet", "--preset", "paper_compound", "--speed", "-5"], "--speed"),
+    (["features", "{rec}", "-o", "f.parquet", "--channels", "nosuch", "--quiet"], "channels"),
+    (["features", "{csv}", "-o", "f.parquet", "--sample-rate", "2560", "--channel", "a1"], "--channel"),
+    (["features", "{rec}", "-o", "f.parquet", "--scheduler", "notanaddress"], "--scheduler"),
+    # score: the model is valid unless the case is about it
+    (["score"], "--model"),
+    (["score", "{rec}"], "--model"),
+    (["score", "{rec}", "--model", "no_such_model.skops"], "no_such_model.skops"),
+    (["score", "{rec}", "--model", "{junk}"], "junk.skops: not a skops model file"),
+    (["score", "{rec}", "--model", "{pickle}"], "pickled.skops: not a skops model file"),
+    (["score", "{rec}", "--model", "{nocard}"], "nocard.card.json"),
+    (["score", "{rec}", "--model", "{truncated}"], "truncated.skops"),
+    (["score", "{rec}", "--model", "{labelled}"], "labelled.parquet: not a skops model file"),
+    (["score", "no_such_file.mcap", "--model", "{model}"], "no_such_file.mcap"),
+    (["score", "{csv}", "--model", "{model}"], "--sample-rate"),
+    (["score", "{csv}", "--model", "{model}", "--sample-rate", "-1"], "--sample-rate"),
+    (["score", "{csv}", "--model", "{model}", "--sample-rate", "two"], "--sample-rate"),
+    (["score", "{csv}", "--model", "{model}", "--sample-rate", "2560", "--json", "--csv"], "--csv"),
+    (["score", "{csv}", "--model", "{model}", "--sample-rate", "2560", "--mesh-hz", "5", "--carrier-hz", "1",
+      "--planet-hz", "x"], "--planet-hz"),
+    (["score", "{other}", "--model", "{model}", "--sample-rate", "2560"], "the feature table lacks"),
+    # train: the feature table is valid unless the case is about it
+    (["train"], "FEATURES.parquet"),
+    (["train", "{labelled}"], "-o/--output"),
+    (["train", "no_such.parquet", "-o", "m.skops"], "FEATURES.parquet"),
+    (["train", "{table}", "-o", "m.skops"], "FEATURES.parquet"),
+    (["train", "{labelled}", "-o", "m.skops", "--model", "nosuchkind"], "model: got 'nosuchkind'"),
+    (["train", "{unlabelled}", "-o", "m.skops"], "target: got 'severity'"),
+    (["train", "{labelled}", "-o", "m.skops", "--target", "nosuchcol"], "target: got 'nosuchcol'"),
+    (["train", "{labelled}", "-o", "m.skops", "--target", "condition", "--group", "nosuchcol"],
+     "group: got 'nosuchcol'"),
+    (["train", "{labelled}", "-o", "m.skops", "--bins", "none0,mild5"], "--bins"),
+    (["train", "{labelled}", "-o", "m.skops", "--bins", "none:x,mild:5"], "--bins"),
+    (["train", "{labelled}", "-o", "m.skops", "--bins", "none:0,mild:nan"], "--bins"),
+    (["train", "{labelled}", "-o", "m.skops", "--bins", "mild:5,none:0"], "--bins"),
+    (["train", "{labelled}", "-o", "m.skops", "--bins", "none:0"], "--bins"),
+    (["train", "{labelled}", "-o", "m.skops", "--select", "0"], "--select"),
+    (["train", "{labelled}", "-o", "m.skops", "--select", "two"], "--select"),
+    (["train", "{labelled}", "-o", "/no/such/dir/m.skops"], "--output"),
+    (["train", "{labelled}", "-o", "."], "--output"),
+    # evaluate
+    (["evaluate"], "FEATURES.parquet"),
+    (["evaluate", "no_such.parquet"], "FEATURES.parquet"),
+    (["evaluate", "{table}"], "FEATURES.parquet"),
+    (["evaluate", "{labelled}", "--model", "nosuchkind"], "model: got 'nosuchkind'"),
+    (["evaluate", "{labelled}", "--model", "no_such_model.skops"], "no_such_model.skops"),
+    (["evaluate", "{labelled}", "--model", "{junk}"], "junk.skops: not a skops model file"),
+    (["evaluate", "{unlabelled}"], "target: got 'severity'"),
+    (["evaluate", "{labelled}", "--target", "condition", "--group", "nosuchcol"], "group: got 'nosuchcol'"),
+    (["evaluate", "{labelled}", "--bins", "none0"], "--bins"),
+    (["evaluate", "{labelled}", "--select", "0"], "--select"),
+    (["evaluate", "{labelled}", "--model", "{model}", "--select", "3"], "feature_select"),
+    (["evaluate", "{labelled}", "--target", "condition", "--report", "{rec}"], "--report"),
+    # demo and presets (nothing runs: each case fails on its arguments)
+    (["demo", "--jobs", "0"], "--jobs"),
+    (["demo", "--jobs", "two"], "--jobs"),
+    (["demo", "-o", "{rec}"], "--output"),
+    (["demo", "--bogus"], "--bogus"),
+    (["presets", "extra"], "extra"),
+    (["presets", "--json"], "--json"),
 ]
 
 
+@pytest.fixture(scope="module")
+def cli_files(tmp_path_factory, short_runs):
+    """The valid (and the deliberately invalid) files the cases name as ``{key}``."""
+    from planetvib.data import write_recording
+    d = tmp_path_factory.mktemp("cli_inputs")
+    sim = short_runs[0.0]
+    f = {"rec": d / "rec.mcap", "csv": GFD_CSV, "other": d / "other.csv", "labelled": d / "labelled.parquet",
+         "unlabelled": d / "unlabelled.parquet", "model": d / "model.skops", "junk": d / "junk.skops",
+         "pickle": d / "pickled.skops", "nocard": d / "nocard.skops", "truncated": d / "truncated.skops",
+         "table": d / "table.parquet"}
+    write_recording(f["rec"], samples=sim.samples, sample_rate=sim.sample_rate, channels=sim.channels,
+                    units=sim.units, labels=sim.labels, tacho=sim.tacho)
+    # 2.5 s of two channels the model has never seen
+    pd.DataFrame(np.random.default_rng(0).standard_normal((6400, 2)), columns=["u", "v"]).to_csv(f["other"],
+                                                                                               index=False)
+    assert main(["features", str(GFD_CSV), str(GFD_CSV.with_name("b30hz0.csv.gz")), "--sample-rate", "2560",
+                 "--window-s", "1", "-o", str(f["unlabelled"]), "--quiet"]) == 0
+    df = pd.read_parquet(f["unlabelled"])
+    df["condition"] = np.where(df["file"].str.contains("h30"), "healthy", "broken")
+    df.to_parquet(f["labelled"])
+    assert main(["train", str(f["labelled"]), "--target", "condition", "--group", "file", "-o", str(f["model"]),
+                 "--quiet"]) == 0
+    f["junk"].write_text("not a model\n")
+    f["pickle"].write_bytes(pickle.dumps({"a": 1}))
+    shutil.copy(f["model"], f["nocard"])
+    data = f["model"].read_bytes()
+    f["truncated"].write_bytes(data[: len(data) // 2])
+    shutil.copy(d / "model.card.json", d / "truncated.card.json")
+    f["table"].write_text("not a parquet file\n")
+    return {k: str(v) for k, v in f.items()}
+
+
 @pytest.mark.parametrize("argv, name", CASES, ids=[" ".join(c[0]) or "(none)" for c in CASES])
-def test_bad_input_is_one_line_naming_the_argument(argv, name, capsys, tmp_path, monkeypatch):
+def test_bad_input_is_one_line_naming_the_argument(argv, name, capsys, tmp_path, monkeypatch, request):
+    if any("{" in a for a in argv):
+        files = request.getfixturevalue("cli_files")
+        capsys.readouterr()  # what making the files printed (on first use) is not this case's output
+        argv = [a.format(**files) for a in argv]
     monkeypatch.chdir(tmp_path)
     try:
         code = main(argv)
