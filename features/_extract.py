@@ -100,7 +100,16 @@ def _planet_suffix(i: int) -> str:
 
 
 def _mesh_lines(harmonics: int, sidebands: int, n_planet_sets: int):
-    """(suffix, h, kind, k, set) for every line of the mesh family, in column order."""
+    """(suffix, h, kind, k, set) for every line of the mesh family, in column order.
+
+    Kind ``"pc"`` is the planet sideband moved by one carrier order,
+    ``h M + k P_s + c`` with c = -1 (suffix ``-1c``) or +1 (``+1c``), k = +-1:
+    an eccentricity force, fixed to the planet, reaches a housing sensor in
+    the fixed frame at the planet sideband shifted by the carrier rotation
+    (the carrier-frame force vector turns once per revolution), so the
+    translational channels carry the planets' eccentricity there, weighted
+    by the planets' positions (McFadden and Smith 1985, Proc. IMechE 199(C1);
+    Inalpolat and Kahraman 2009, J. Sound Vib. 323; see FEATURES.md)."""
     out = []
     for h in range(1, harmonics + 1):
         out.append((f"mesh{h}", h, "mesh", 0, -1))
@@ -108,6 +117,10 @@ def _mesh_lines(harmonics: int, sidebands: int, n_planet_sets: int):
             tag = "c" if kind == "c" else _planet_suffix(s)
             for k in list(range(-sidebands, 0)) + list(range(1, sidebands + 1)):
                 out.append((f"mesh{h}.sb{k:+d}{tag}", h, kind, k, s))
+        for s in range(n_planet_sets if sidebands >= 1 else 0):
+            for k in (-1, 1):
+                for c in (-1, 1):
+                    out.append((f"mesh{h}.sb{k:+d}{_planet_suffix(s)}{c:+d}c", h, "pc", (k, c), s))
     return out
 
 
@@ -329,22 +342,31 @@ class _MeshPlan:
 def _mesh_plan(n: int, spr: int, kin: Kinematics, harmonics: int, sidebands: int,
                max_order: float) -> _MeshPlan:
     """Besides the named lines, the fit holds the cross-modulation lines
-    ``h M +- 1 +- k P`` (carrier order 1 and planet order P together: what
-    amplitude modulation at the carrier and modulation at the planet make
-    jointly, with amplitude ~ m/2 times the planet sideband's).  They are not
+    ``h M +- 1 +- k P`` for k >= 2 (carrier order 1 and planet order P
+    together: what amplitude modulation at the carrier and modulation at the
+    planet make jointly, with amplitude ~ m/2 times the planet sideband's;
+    for k = 1 they are the named ``sb{+-1}p{+-1}c`` lines).  They are not
     reported; left out, they would leak into the named lines they sit next
     to (for the paper set P = 3.889, so P - 1 is 0.11 orders, under half a
     bin of a 4-revolution window, from the third carrier sideband)."""
     lines = _mesh_lines(harmonics, sidebands, len(kin.planet_hz))
     m_order = kin.mesh_order
     p_orders = kin.planet_orders
-    named = np.array([h * m_order + (k if kind == "c" else (k * p_orders[s] if kind == "p" else 0.0))
-                      for _, h, kind, k, s in lines])
+    def order(h, kind, k, s):
+        if kind == "c":
+            return h * m_order + k
+        if kind == "p":
+            return h * m_order + k * p_orders[s]
+        if kind == "pc":
+            return h * m_order + k[0] * p_orders[s] + k[1]
+        return h * m_order
+
+    named = np.array([order(h, kind, k, s) for _, h, kind, k, s in lines])
     cross = [h * m_order + sc + sp * k * p for h in range(1, harmonics + 1) for p in p_orders
-             for k in range(1, sidebands + 1) for sc in (-1.0, 1.0) for sp in (-1.0, 1.0)]
+             for k in range(2, sidebands + 1) for sc in (-1.0, 1.0) for sp in (-1.0, 1.0)]
     orders = np.concatenate([named, np.array(cross, dtype=np.float64)])
     centre = np.array([i for i, ln in enumerate(lines) if ln[2] == "mesh"])
-    sets = tuple(np.array([i for i, ln in enumerate(lines) if ln[1] == h and ln[2] != "mesh"], dtype=np.int64)
+    sets = tuple(np.array([i for i, ln in enumerate(lines) if ln[1] == h and ln[2] in ("c", "p")], dtype=np.int64)
                  for h in range(1, harmonics + 1))
     return _MeshPlan(names=tuple(ln[0] for ln in lines), key=tuple(float(v) for v in orders / spr),
                      n_named=named.size, above=named >= max_order, centre=centre, sideband_sets=sets, n=n,

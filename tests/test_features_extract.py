@@ -109,11 +109,14 @@ def test_feature_names_are_stable():
         "ring2.ax.env.mean", "ring2.ax.env.std", "ring2.ax.env.kurtosis", "ring2.ax.env.peak",
         "ring2.ax.env.peak_hz", "ring2.ax.env.centroid_hz",
         "ring2.ax.mesh1", "ring2.ax.mesh1.sb-1c", "ring2.ax.mesh1.sb+1c", "ring2.ax.mesh1.sb-1p",
-        "ring2.ax.mesh1.sb+1p", "ring2.ax.mesh1.sb-1p2", "ring2.ax.mesh1.sb+1p2", "ring2.ax.mesh1.ser",
+        "ring2.ax.mesh1.sb+1p", "ring2.ax.mesh1.sb-1p2", "ring2.ax.mesh1.sb+1p2",
+        "ring2.ax.mesh1.sb-1p-1c", "ring2.ax.mesh1.sb-1p+1c", "ring2.ax.mesh1.sb+1p-1c", "ring2.ax.mesh1.sb+1p+1c",
+        "ring2.ax.mesh1.sb-1p2-1c", "ring2.ax.mesh1.sb-1p2+1c", "ring2.ax.mesh1.sb+1p2-1c",
+        "ring2.ax.mesh1.sb+1p2+1c", "ring2.ax.mesh1.ser",
         "ring2.ax.fm0", "ring2.ax.fm4", "ring2.ax.m6a", "ring2.ax.m8a", "ring2.ax.na4", "ring2.ax.er",
     ]
-    # the defaults: 3 harmonics, 3 sidebands, two planet sets: 95 per channel
-    assert len(feature_names(channels=["a"], n_planet_sets=2)) == 95
+    # the defaults: 3 harmonics, 3 sidebands, two planet sets: 119 per channel
+    assert len(feature_names(channels=["a"], n_planet_sets=2)) == 119
     assert "a.mesh3.sb+3p2" in feature_names(channels=["a"], n_planet_sets=2)
 
 
@@ -144,6 +147,10 @@ def test_features_of_a_modulated_mesh_tone(table):
         np.testing.assert_allclose(table[f"{c}.mesh1.sb{s}1p"], jv(1, beta), rtol=0.02)
         np.testing.assert_allclose(table[f"{c}.mesh1.sb{s}2p"], jv(2, beta), rtol=0.02)
         assert np.all(table[f"{c}.mesh1.sb{s}1p2"] < 0.005)  # no modulation at the short planets
+        # AM at the carrier times PM at the planet: lines at M +- P +- 1 of J1(beta) m / 2
+        for t in "+-":
+            np.testing.assert_allclose(table[f"{c}.mesh1.sb{s}1p{t}1c"], jv(1, beta) * m / 2, rtol=0.02)
+            assert np.all(table[f"{c}.mesh1.sb{s}1p2{t}1c"] < 0.005)
     assert np.all(table[f"{c}.mesh2"] < 0.005)
     assert np.all(table[f"{c}.rms"].between(0.7, 0.75))
 
