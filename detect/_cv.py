@@ -196,3 +196,31 @@ def full_report(y, pred, classes: list[str]) -> dict:
 def fold_scores(y, pred, folds) -> list[float]:
     """Balanced accuracy of each fold's test rows."""
     return [scores(y[te], pred[te])["balanced_accuracy"] for _, te in folds]
+
+
+def per_file(y, proba, groups) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """File-level verdicts from window probabilities, as ``planetvib score`` gives them.
+
+    A file's (group's) verdict is the class of the highest mean window
+    probability (:meth:`planetvib.detect.TrainedModel.score_files`); its true
+    class is the most common one of its windows.  Returns ``(group_ids,
+    y_true, y_pred)``, one entry per group, in sorted group order.
+    """
+    y = np.asarray(y)
+    groups = np.asarray(groups)
+    ids, inv = np.unique(groups, return_inverse=True)
+    k = proba.shape[1]
+    sums = np.zeros((len(ids), k))
+    np.add.at(sums, inv, proba)
+    counts = np.zeros((len(ids), int(y.max()) + 1 if len(y) else 1))
+    np.add.at(counts, (inv, y), 1)
+    return ids, counts.argmax(axis=1), sums.argmax(axis=1)
+
+
+def file_report(y, proba, groups, classes: list[str]) -> dict:
+    """Headline figures of file-level verdicts (see :func:`per_file`) of out-of-fold probabilities."""
+    _, yt, yp = per_file(y, proba, groups)
+    out = scores(yt, yp)
+    out["n_files"] = int(len(yt))
+    out["confusion_matrix"] = confusion_matrix(yt, yp, labels=np.arange(len(classes))).astype(int).tolist()
+    return out

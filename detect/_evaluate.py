@@ -67,6 +67,57 @@ def _fmt(v: float) -> str:
     return f"{v:g}"
 
 
+def _speed_levels(p: Prepared) -> tuple[str, np.ndarray] | None:
+    """Per row, its group's nominal speed (rad/s) and the column it came from; None without one."""
+    if "speed_nominal_rad_s" in p.rows.columns and p.rows["speed_nominal_rad_s"].notna().any():
+        speed = _group_level(p.rows, "speed_nominal_rad_s", p.groups)
+        return "speed_nominal_rad_s", np.round(speed, 1)
+    speed = _group_level(p.rows, "speed_rad_s", p.groups, transform="median")
+    if speed is None:
+        return None
+    return "speed_rad_s", np.array([float(f"{v:.2g}") if np.isfinite(v) else np.nan for v in speed])
+
+
+def _snr_keys(p: Prepared) -> tuple[str | None, np.ndarray | None, list[str]]:
+    """Per row, its SNR as a key ("20", "noise-free"), the column, and the keys in order."""
+    for col in ("snr_nominal_db", "snr_db"):
+        if col in p.rows.columns:
+            break
+    else:
+        return None, None, []
+    v = pd.to_numeric(p.rows[col], errors="coerce").to_numpy(dtype=float)
+    if col == "snr_db":
+        v = np.round(v)
+    keys = np.array(["noise-free" if not np.isfinite(x) else _fmt(x) for x in v], dtype=object)
+    uniq = pd.unique(keys)
+    finite = sorted((float(k) for k in uniq if k != "noise-free"))
+    return col, keys, [_fmt(k) for k in finite] + (["noise-free"] if "noise-free" in uniq else [])
+
+
+def _by_condition(p: Prepared, proba: np.ndarray, idx: np.ndarray) -> list[dict]:
+    """Window- and file-level figures of the rows ``idx`` for each (speed, SNR) present."""
+    sp = _speed_levels(p)
+    speed = sp[1] if sp is not None else np.full(len(p.y), np.nan)
+    _, snr, order = _snr_keys(p)
+    if snr is None:
+        snr, order = np.full(len(p.y), "", dtype=object), [""]
+    pred = proba.argmax(axis=1)
+    out = []
+    for v in np.unique(speed[idx]) if np.isfinite(speed[idx]).any() else [np.nan]:
+        for k in order:
+            sel = idx[((speed[idx] == v) | (np.isnan(v) & np.isnan(speed[idx]))) & (snr[idx] == k)]
+            if not len(sel):
+                continue
+            w = _cv.scores(p.y[sel], pred[sel])
+            f = _cv.file_report(p.y[sel], proba[sel], p.groups[sel], p.classes)
+            out.append({"speed_rad_s": None if np.isnan(v) else float(v), "snr_db": k or None,
+                        "n_rows": int(len(sel)), "n_files": f["n_files"],
+                        "balanced_accuracy": w["balanced_accuracy"], "macro_f1": w["macro_f1"],
+                        "file_balanced_accuracy": f["balanced_accuracy"],
+                        "file_confusion_matrix": f["confusion_matrix"]})
+    return out
+
+
 def _held_out_seeds(p: Prepared, est, X, *, n_jobs) -> dict | None:
     col = "dataset_seed"
     seed = _group_level(p.rows, col, p.groups)
@@ -88,21 +139,17 @@ def _held_out_seeds(p: Prepared, est, X, *, n_jobs) -> dict | None:
         out_folds.append({"test_seeds": [int(v) if float(v).is_integer() else float(v) for v in np.unique(seed[te])],
                           "n_test": int(len(te)), **s})
     pooled = _cv.scores(p.y[idx], pred[idx])
+    files = _cv.file_report(p.y[idx], proba[idx], p.groups[idx], p.classes)
     return {"column": col, "splitter": f"GroupKFold(n_splits={k}) over {col}: train on some seeds, test on the others",
-            "folds": out_folds, **pooled}
+            "folds": out_folds, **pooled, "file_balanced_accuracy": files["balanced_accuracy"],
+            "by_condition": _by_condition(p, proba, idx)}
 
 
 def _cross_speed(p: Prepared, est, X, *, n_jobs) -> list[dict] | None:
-    if "speed_nominal_rad_s" in p.rows.columns and p.rows["speed_nominal_rad_s"].notna().any():
-        col, speed = "speed_nominal_rad_s", _group_level(p.rows, "speed_nominal_rad_s", p.groups)
-        speed = np.round(speed, 1)
-    else:
-        col, speed = "speed_rad_s", _group_level(p.rows, "speed_rad_s", p.groups, transform="median")
-        if speed is None:
-            return None
-        speed = np.array([float(f"{v:.2g}") if np.isfinite(v) else np.nan for v in speed])
-    if speed is None:
+    sp = _speed_levels(p)
+    if sp is None:
         return None
+    col, speed = sp
     values = np.unique(speed[np.isfinite(speed)])
     if len(values) < 2:
         return None
@@ -125,20 +172,9 @@ def _cross_speed(p: Prepared, est, X, *, n_jobs) -> list[dict] | None:
 
 
 def _snr_curve(p: Prepared, pred: np.ndarray) -> tuple[str | None, dict | None]:
-    for col in ("snr_nominal_db", "snr_db"):
-        if col in p.rows.columns:
-            break
-    else:
-        return None, None
-    v = pd.to_numeric(p.rows[col], errors="coerce").to_numpy(dtype=float)
-    if col == "snr_db":
-        v = np.round(v)
-    keys = np.array(["noise-free" if not np.isfinite(x) else _fmt(x) for x in v], dtype=object)
-    uniq = pd.unique(keys)
-    if len(uniq) < 2:
+    col, keys, order = _snr_keys(p)
+    if col is None or len(order) < 2:
         return col, None
-    finite = sorted((float(k) for k in uniq if k != "noise-free"))
-    order = [_fmt(k) for k in finite] + (["noise-free"] if "noise-free" in uniq else [])
     return col, {k: _cv.scores(p.y[keys == k], pred[keys == k])["balanced_accuracy"] for k in order}
 
 
@@ -191,8 +227,13 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         ``mae_um`` (µm, None without ``eccentricity_um``),
         ``confusion_matrix`` (rows true, columns predicted, in the order of
         ``classes``), ``per_class`` ({class: {precision, recall, f1,
-        support}}), ``candidates`` (for ``"auto"``), ``held_out_seeds``
-        (None without two ``dataset_seed`` values), ``cross_speed`` (list of
+        support}}), ``per_file`` (the same out-of-fold predictions as file
+        verdicts, the class of the highest mean window probability as
+        ``planetvib score`` gives it: ``balanced_accuracy``, ``macro_f1``,
+        ``n_files``, ``confusion_matrix``), ``candidates`` (for ``"auto"``),
+        ``held_out_seeds`` (None without two ``dataset_seed`` values; its
+        ``by_condition`` lists window- and file-level figures per speed and
+        SNR), ``cross_speed`` (list of
         ``{train_speed_rad_s, test_speed_rad_s, balanced_accuracy, macro_f1,
         n_train, n_test}``, both ways, None with one speed), ``snr_column``
         and ``snr_curve`` ({snr_db: balanced_accuracy}, "noise-free" for
@@ -248,7 +289,7 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
         "model": name, "model_source": source, "grouped_possible": problem is None, "reason": problem,
         "splitter": None, "n_splits": 0, "balanced_accuracy": None, "balanced_accuracy_folds": None,
         "macro_f1": None, "mae_um": None, "confusion_matrix": None, "per_class": None, "candidates": None,
-        "held_out_seeds": None, "cross_speed": None, "snr_column": None, "snr_curve": None,
+        "per_file": None, "held_out_seeds": None, "cross_speed": None, "snr_column": None, "snr_curve": None,
         "leaky_balanced_accuracy": None, "leaky_macro_f1": None, "leaky_splitter": None, "leaky": False,
         "leaky_overstatement": None, "notes": notes,
     }
@@ -274,6 +315,7 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
             oof = _cv.oof_proba(est, X, p.y, folds, K, n_jobs=n_jobs)
         pred = oof.argmax(axis=1)
         rep.update(_cv.full_report(p.y, pred, p.classes))
+        rep["per_file"] = _cv.file_report(p.y, oof, p.groups, p.classes)
         rep["balanced_accuracy_folds"] = _cv.fold_scores(p.y, pred, folds)
         rep["splitter"] = _splitter_text(len(folds), p.group_column, random_state)
         rep["n_splits"] = len(folds)
@@ -367,6 +409,9 @@ def report_markdown(rep: dict) -> str:
               f"| macro-F1 | {_f(rep['macro_f1'])} | {_f(rep['leaky_macro_f1'])} |"]
         if rep["mae_um"] is not None:
             L.append(f"| MAE eccentricity (µm) | {_f(rep['mae_um'], 2)} | |")
+        if rep.get("per_file"):
+            L.append(f"| balanced accuracy of file verdicts ({rep['per_file']['n_files']} files) | "
+                     f"{_f(rep['per_file']['balanced_accuracy'])} | |")
         L += ["", "## Per class", "", "| class | precision | recall | F1 | support |", "| --- | --- | --- | --- | --- |"]
         for c, d in rep["per_class"].items():
             L.append(f"| {c} | {_f(d['precision'])} | {_f(d['recall'])} | {_f(d['f1'])} | {d['support']} |")
@@ -391,10 +436,18 @@ def report_markdown(rep: dict) -> str:
     if rep["held_out_seeds"]:
         h = rep["held_out_seeds"]
         L += ["", "## Held-out dataset seeds", "", f"{h['splitter']}; pooled balanced accuracy "
-              f"{_f(h['balanced_accuracy'])}, macro-F1 {_f(h['macro_f1'])}", "",
+              f"{_f(h['balanced_accuracy'])} (windows), {_f(h.get('file_balanced_accuracy'))} (files), "
+              f"macro-F1 {_f(h['macro_f1'])}", "",
               "| test seeds | rows | balanced accuracy |", "| --- | --- | --- |"]
         for e in h["folds"]:
             L.append(f"| {', '.join(map(str, e['test_seeds']))} | {e['n_test']} | {_f(e['balanced_accuracy'])} |")
+        if h.get("by_condition"):
+            L += ["", "| speed (rad/s) | SNR (dB) | windows | files | balanced accuracy, windows | "
+                      "balanced accuracy, files |", "| --- | --- | --- | --- | --- | --- |"]
+            for e in h["by_condition"]:
+                sp = "–" if e["speed_rad_s"] is None else f"{e['speed_rad_s']:g}"
+                L.append(f"| {sp} | {e['snr_db'] or '–'} | {e['n_rows']} | {e['n_files']} | "
+                         f"{_f(e['balanced_accuracy'])} | {_f(e['file_balanced_accuracy'])} |")
     if rep["notes"]:
         L += ["", "## Notes", ""] + [f"- {n}" for n in rep["notes"]]
     return "\n".join(L) + "\n"

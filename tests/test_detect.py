@@ -139,6 +139,29 @@ def test_separable_set_grouped_figures_and_report_keys(table, evaluated):
     assert list(rep["snr_curve"]) == ["10", "30"]
     h = rep["held_out_seeds"]
     assert h["column"] == "dataset_seed" and sorted(s for f in h["folds"] for s in f["test_seeds"]) == [1, 2]
+    # one entry per speed x SNR, each counting its own windows and files
+    cond = {(e["speed_rad_s"], e["snr_db"]): e for e in h["by_condition"]}
+    assert set(cond) == {(121.0, "10"), (121.0, "30"), (378.0, "10"), (378.0, "30")}
+    assert sum(e["n_rows"] for e in cond.values()) == len(table)
+    assert all(e["n_files"] == 4 * 3 * 2 and np.array(e["file_confusion_matrix"]).sum() == e["n_files"]
+               for e in cond.values())
+    assert rep["per_file"]["n_files"] == table["scenario_hash"].nunique()
+    assert np.array(rep["per_file"]["confusion_matrix"]).sum() == rep["per_file"]["n_files"]
+
+
+def test_file_verdicts_are_the_mean_window_probability_argmax():
+    """per_file: the class of the highest mean probability over a file's windows, its true class the mode."""
+    from planetvib.detect._cv import file_report, per_file
+    y = np.array([0, 0, 0, 1, 1, 2])
+    groups = np.array(["b", "b", "b", "a", "a", "c"])
+    proba = np.array([[0.6, 0.4, 0.0], [0.1, 0.9, 0.0], [0.2, 0.8, 0.0],   # b: mean (0.30, 0.70): class 1
+                      [0.0, 0.6, 0.4], [0.0, 0.4, 0.6],                   # a: tie broken to the first (1)
+                      [0.1, 0.1, 0.8]])                                   # c: class 2
+    ids, yt, yp = per_file(y, proba, groups)
+    assert ids.tolist() == ["a", "b", "c"] and yt.tolist() == [1, 0, 2] and yp.tolist() == [1, 1, 2]
+    rep = file_report(y, proba, groups, ["x", "y", "z"])
+    assert rep["n_files"] == 3 and rep["confusion_matrix"] == [[0, 1, 0], [0, 1, 0], [0, 0, 1]]
+    assert rep["balanced_accuracy"] == pytest.approx(2 / 3)
 
 
 def test_a_run_fingerprint_makes_the_leaky_split_overstate():

@@ -202,6 +202,10 @@ def test_score_files_equals_predict_aggregated_by_hand(trained):
         assert alone == [r]
     json.dumps(res, allow_nan=False)
     assert np.mean([r["class"] == c for r, c in zip(res, CLASSES)]) >= 0.75
+    # evaluate's file verdicts (detect._cv.per_file) are the same as score's
+    from planetvib.detect._cv import per_file
+    ids, _, verdict = per_file(np.zeros(len(pred), dtype=int), pred[probs].to_numpy(), pred["file"].to_numpy())
+    assert {f: tm.classes[v] for f, v in zip(ids, verdict)} == {r["file"]: r["class"] for r in res}
 
 
 def test_out_of_domain_files_are_marked_unreliable():
