@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -57,7 +58,13 @@ def labelled_features(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("after_s", [0.5, 1.5, 3.0])
+#: kill moments (s after the start), random but reproducible: features and train
+#: start up in about 1-2 s and finish in 3-6 s here, so these fall before, in
+#: and after the write
+KILL_AFTER_S = [round(float(x), 2) for x in np.random.default_rng(2026).uniform(0.3, 4.0, 4)]
+
+
+@pytest.mark.parametrize("after_s", KILL_AFTER_S)
 def test_kill_minus_nine_during_features_keeps_the_previous_table(tmp_path, after_s):
     out = tmp_path / "f.parquet"
     out.write_bytes(b"previous table")
@@ -74,18 +81,14 @@ def test_kill_minus_nine_during_features_keeps_the_previous_table(tmp_path, afte
     assert len(pd.read_parquet(out)) > 0
 
 
-def test_kill_minus_nine_during_train_keeps_the_previous_model(tmp_path):
-    feats = tmp_path / "f.parquet"
-    assert subprocess.run(FEATURES + ["-o", str(feats)], capture_output=True).returncode == 0
+@pytest.mark.parametrize("after_s", KILL_AFTER_S)
+def test_kill_minus_nine_during_train_keeps_the_previous_model(tmp_path, after_s, labelled_features):
     model = tmp_path / "m.skops"
-    train = CLI + ["train", str(feats), "--target", "condition", "--group", "file", "-o", str(model), "--quiet"]
-    # labels are needed for --target: add them
-    df = pd.read_parquet(feats)
-    df["condition"] = df["file"].map(lambda f: "healthy" if "h30" in f else "broken")
-    df.to_parquet(feats)
+    train = CLI + ["train", str(labelled_features), "--target", "condition", "--group", "file", "-o", str(model),
+                   "--quiet"]
     model.write_bytes(b"previous model")
     proc = subprocess.Popen(train, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(1.0)
+    time.sleep(after_s)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     if model.read_bytes() == b"previous model":
