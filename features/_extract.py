@@ -59,8 +59,8 @@ from planetvib.errors import ConfigError, RecordingError
 
 from . import _kernels
 from ._kinematics import Kinematics
-from ._spectral import _amplitudes, _fit_warnings, _hann_fit_rfft, _window
-from ._stats import TIME_FEATURES, time_features
+from ._spectral import _amplitudes, _fit_warnings, _hann_fit_rfft
+from ._stats import TIME_FEATURES, _from_stats
 from ._tracking import _plan_angle
 from ._tsa import INDICATORS, _finish, _mesh_orders, _moments
 
@@ -260,19 +260,27 @@ def _spectral_setup(n: int, fs: float, bands_hz: tuple):
         nper //= 2
     if 2 * nper > n:
         nper = 0  # too short for two frames: no spectral kurtosis
-    w = _window("hann", nper).astype(np.float32) if nper else None
     f_sk = np.fft.rfftfreq(nper, 1.0 / fs)[2:nper // 2] if nper else None
-    return freqs, lo, hi, nper, w, f_sk
+    return freqs, lo, hi, nper, f_sk
 
 
-def _spectral_families(xt: np.ndarray, fs: float, bands_hz) -> dict[str, np.ndarray]:
+def _real_view(z: np.ndarray) -> np.ndarray:
+    """A C-contiguous complex array (..., m) as its real numbers (..., 2m), no copy (what the kernels take)."""
+    z = np.ascontiguousarray(z)
+    return z.view(np.float32 if z.dtype == np.complex64 else np.float64)
+
+
+def _spectral_families(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """bands, spectral and envelope families of a (B, n) batch.
 
     Three real FFTs of length n per row: the signal (its Hann spectrum taken
     from the plain one by a three-tap convolution in ``_kernels``), the
     inverse that gives its Hilbert transform, and the envelope; plus the
-    STFT of the spectral kurtosis.  The mean is removed by zeroing the DC
+    STFT of the spectral kurtosis (of the plain frames, Hann-windowed by the
+    same three-tap convolution).  The mean is removed by leaving out the DC
     bin, which is exact for everything computed from the spectra.
+    ``stats``: the batch's :func:`_kernels.time_stats`, if already computed
+    (the envelope needs each row's mean and largest magnitude).
 
     These FFTs run in single precision (``scipy.fft`` on float32, twice as
     fast as float64): a relative error near 1e-7, far below what a band
@@ -281,22 +289,27 @@ def _spectral_families(xt: np.ndarray, fs: float, bands_hz) -> dict[str, np.ndar
     kinematic families stay in double precision.
     """
     b, n = xt.shape
-    freqs, band_lo, band_hi, nper, w, f_sk = _spectral_setup(n, fs, bands_hz)
+    freqs, band_lo, band_hi, nper, f_sk = _spectral_setup(n, fs, bands_hz)
     out: dict[str, np.ndarray] = {}
     x32 = xt if xt.dtype == np.float32 else xt.astype(np.float32)
+    if stats is None:
+        stats = _kernels.time_stats(x32)
     X = scipy.fft.rfft(x32, axis=-1)
-    X[:, 0] = 0.0
-    ps = _kernels.hann_power_stats(X, n, freqs, band_lo, band_hi)
+    # H: the Hilbert spectrum, -i X without DC and Nyquist (the analytic
+    # signal of scipy.signal.hilbert, with one real inverse FFT instead of a
+    # complex one), written by the same pass that sums the power spectrum
+    H = np.empty_like(X)
+    ps = _kernels.hann_power_stats(_real_view(X), n, freqs, band_lo, band_hi, _real_view(H))
     for j, (lo, hi) in enumerate(bands_hz):
         out[_band_name(lo, hi)] = ps[:, j] if lo < fs / 2 else np.full(b, np.nan)
     out["centroid_hz"] = ps[:, len(bands_hz) + 1]
     out["spread_hz"] = ps[:, len(bands_hz) + 2]
     if nper:
         count = n // nper
-        frames = x32[:, : count * nper].reshape(b, count, nper)
+        frames = x32[:, : count * nper].reshape(b, count, nper)  # a view: no copy
         # each frame's own mean is not removed: DC and the bin next to it,
         # where the window leaks it, are left out of the spectral kurtosis
-        sk = _kernels.sk_stats(scipy.fft.rfft(frames * w, axis=-1), 2, nper // 2)
+        sk = _kernels.sk_stats(_real_view(scipy.fft.rfft(frames, axis=-1)), 2, nper // 2, True)
         ok = np.isfinite(sk[:, 1])
         out["sk_max"] = sk[:, 0]
         out["sk_max_hz"] = np.where(ok, f_sk[np.where(ok, sk[:, 1], 0).astype(np.int64)], np.nan)
@@ -304,20 +317,15 @@ def _spectral_families(xt: np.ndarray, fs: float, bands_hz) -> dict[str, np.ndar
     else:
         for k in ("sk_max", "sk_max_hz", "sk_mean"):
             out[k] = np.full(b, np.nan)
-    # envelope |x + i H(x)|: the Hilbert transform multiplies the positive
-    # frequencies by -i and drops DC and Nyquist (the analytic signal of
-    # scipy.signal.hilbert, with one real inverse FFT instead of a complex one)
-    X *= np.complex64(-1j)
-    if n % 2 == 0:
-        X[:, -1] = 0.0
-    env, st = _kernels.envelope_stats(xt, scipy.fft.irfft(X, n=n, axis=-1))
+    env, st = _kernels.envelope_stats(x32, scipy.fft.irfft(H, n=n, axis=-1, overwrite_x=True),
+                                      stats[:, 0], stats[:, 3])
     out["env.mean"] = st[:, 0]
     out["env.std"] = st[:, 1]
     out["env.kurtosis"] = st[:, 2]
-    E = scipy.fft.rfft(env, axis=-1)
-    E[:, 0] = 0.0
-    # bins 0 and 1 hold the window's leakage of the mean: the peak is sought from bin 2
-    es = _kernels.hann_peak_stats(E, n, freqs, 2) if E.shape[-1] > 2 else np.full((b, 3), np.nan)
+    # the kernel takes the DC bin as 0; bins 0 and 1 hold the window's
+    # leakage of the mean: the peak is sought from bin 2
+    E = scipy.fft.rfft(env, axis=-1, overwrite_x=True)
+    es = _kernels.hann_peak_stats(_real_view(E), n, freqs, 2) if E.shape[-1] > 2 else np.full((b, 3), np.nan)
     out["env.peak"] = es[:, 0]
     out["env.peak_hz"] = es[:, 1]
     out["env.centroid_hz"] = es[:, 2]
@@ -679,8 +687,9 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
         w1 = min(W, w0 + per_chunk)
         cols = np.arange(w0, w1)
         xt = _kernels.gather_windows(raw, starts[w0:w1], length)  # row c * (w1 - w0) + w
-        _put("time", time_features(xt), cols)
-        sp = _spectral_families(xt, fs, bands)
+        ts = _kernels.time_stats(xt)
+        _put("time", _from_stats(ts), cols)
+        sp = _spectral_families(xt, fs, bands, ts)
         _put("bands", {_band_name(lo, hi): sp[_band_name(lo, hi)] for lo, hi in bands}, cols)
         _put("spectral", {k: sp[k] for k in _SPECTRAL}, cols)
         _put("envelope", {k: sp[k] for k in _ENVELOPE}, cols)

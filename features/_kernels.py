@@ -35,10 +35,97 @@ TIME_STATS = ("mean", "std", "rms", "peak", "p2p", "skewness", "kurtosis", "abs_
 _REL_VAR_FLOOR = 1e-24
 
 
+#: lanes of the min/max/argmax helpers: numba does not vectorise a running
+#: ``max`` (nor ``if v > best``) over a row, but it does one lane per element of
+#: a short block, which runs 5-7x faster
+_LANES = 32
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def _row_min_max(xr, lo, hi):
+    """(min, max) of the 1-D row ``xr`` (>= 1 element); ``lo``, ``hi`` (_LANES,) scratch of its dtype."""
+    n = xr.shape[0]
+    if n < 2 * _LANES:
+        a = xr[0]
+        c = xr[0]
+        for i in range(n):
+            v = xr[i]
+            if v < a:
+                a = v
+            if v > c:
+                c = v
+        return a, c
+    nl = n - n % _LANES
+    for j in range(_LANES):
+        lo[j] = xr[j]
+        hi[j] = xr[j]
+    for i in range(_LANES, nl, _LANES):
+        blk = xr[i:i + _LANES]
+        for j in range(_LANES):
+            v = blk[j]
+            if v < lo[j]:
+                lo[j] = v
+            if v > hi[j]:
+                hi[j] = v
+    a = lo[0]
+    c = hi[0]
+    for j in range(_LANES):
+        if lo[j] < a:
+            a = lo[j]
+        if hi[j] > c:
+            c = hi[j]
+    for i in range(nl, n):
+        v = xr[i]
+        if v < a:
+            a = v
+        if v > c:
+            c = v
+    return a, c
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def _row_argmax(a, k0, best, idx):
+    """First index of the largest ``a[k]``, k >= k0 (``a`` 1-D float64, k0 < a.size).
+
+    ``best`` (_LANES,) float64 and ``idx`` (_LANES,) int64 scratch.  Ties go
+    to the lowest index, as ``numpy.argmax``.
+    """
+    n = a.shape[0]
+    kb = k0
+    vb = a[k0]
+    if n - k0 < 2 * _LANES:
+        for k in range(k0, n):
+            if a[k] > vb:
+                vb = a[k]
+                kb = k
+        return kb
+    nl = k0 + (n - k0) - (n - k0) % _LANES
+    for j in range(_LANES):
+        best[j] = a[k0 + j]
+        idx[j] = k0 + j
+    for i in range(k0 + _LANES, nl, _LANES):
+        blk = a[i:i + _LANES]
+        for j in range(_LANES):
+            if blk[j] > best[j]:
+                best[j] = blk[j]
+                idx[j] = i + j
+    for j in range(_LANES):
+        if best[j] > vb or (best[j] == vb and idx[j] < kb):
+            vb = best[j]
+            kb = idx[j]
+    for k in range(nl, n):
+        if a[k] > vb:
+            vb = a[k]
+            kb = k
+    return kb
+
+
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def time_stats(x):
     """Per-row statistics of ``x`` (shape (B, n), n >= 1), columns as :data:`TIME_STATS`.
 
+    ``x`` float64 or float32 (every sum, and the square roots, in float64:
+    a float32 batch gives what its float64 copy would, to rounding).
     Two passes per row: sums of x, |x|, sqrt|x|, extremes; then the central
     moments about the mean (a one-pass sum of powers would lose the
     variance of a signal with a large offset to cancellation).  Population
@@ -49,28 +136,28 @@ def time_stats(x):
     """
     b, n = x.shape
     out = np.empty((b, 9))
+    lo_s = np.empty(_LANES, dtype=x.dtype)
+    hi_s = np.empty(_LANES, dtype=x.dtype)
     for r in range(b):
+        xr = x[r]
         s = 0.0
         sa = 0.0
         ss = 0.0
-        lo = x[r, 0]
-        hi = x[r, 0]
         for i in range(n):
-            v = x[r, i]
+            v = np.float64(xr[i])
             s += v
             a = abs(v)
             sa += a
             ss += math.sqrt(a)
-            if v < lo:
-                lo = v
-            if v > hi:
-                hi = v
+        lo_, hi_ = _row_min_max(xr, lo_s, hi_s)
+        lo = np.float64(lo_)
+        hi = np.float64(hi_)
         mean = s / n
         m2 = 0.0
         m3 = 0.0
         m4 = 0.0
         for i in range(n):
-            d = x[r, i] - mean
+            d = np.float64(xr[i]) - mean
             d2 = d * d
             m2 += d2
             m3 += d2 * d
@@ -378,53 +465,68 @@ def gather_windows(x, starts, length):
     return out
 
 
-@njit(cache=True)
-def _hann_row(X, r, n, v):
-    """Row r of the Hann-windowed spectrum, from the plain rfft X, into ``v`` (m,) complex.
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def _hann_power_row(xf, n, p):
+    """``|Xw_k|^2`` of one row into ``p`` (m,) float64, Xw the Hann-windowed spectrum from a plain rfft.
 
-    The periodic Hann window's spectrum is the three-tap convolution
-    ``0.5 X[k] - 0.25 (X[k-1] + X[k+1])`` (saving a second FFT), the bins
-    beyond the ends given by conjugate symmetry: ``X[-1] = conj X[1]``, and
-    past the last bin ``conj X[m - 2]`` (n even) or ``conj X[m - 1]`` (n
-    odd).  The DC bin is taken as 0, so the row's mean does not count.
+    ``xf`` (2m,): the rfft row X (m,) viewed as real numbers, ``xf[2k] = Re
+    X[k]``, ``xf[2k + 1] = Im X[k]`` (``X.view(np.float32)`` of a complex64
+    row; numba vectorises loads of such a view, not of complex elements,
+    which runs 3x faster).  The periodic Hann window's spectrum is the
+    three-tap convolution ``0.5 X[k] - 0.25 (X[k-1] + X[k+1])`` (saving a
+    second FFT), the bins beyond the ends given by conjugate symmetry:
+    ``X[-1] = conj X[1]``, and past the last bin ``conj X[m - 2]`` (n even)
+    or ``conj X[m - 1]`` (n odd).  The DC bin is taken as 0, so the row's
+    mean does not count.  Arithmetic in float64 whatever the dtype of ``xf``.
     """
-    m = X.shape[1]
+    m = xf.shape[0] // 2
     if m < 3:
         for k in range(m):
-            v[k] = 0.0
+            p[k] = 0.0
         return
-    xr = X[r]
-    # interior bins, no branches: the loop the compiler can vectorise
+    # interior bins, no branches: the loop the compiler vectorises
     for k in range(2, m - 1):
-        v[k] = 0.5 * xr[k] - 0.25 * (xr[k - 1] + xr[k + 1])
-    v[0] = -0.25 * (xr[1].conjugate() + xr[1])
-    v[1] = 0.5 * xr[1] - 0.25 * xr[2]
-    last = xr[m - 2].conjugate() if n % 2 == 0 else xr[m - 1].conjugate()
-    v[m - 1] = 0.5 * xr[m - 1] - 0.25 * (xr[m - 2] + last)
+        vr = 0.5 * np.float64(xf[2 * k]) - 0.25 * (np.float64(xf[2 * k - 2]) + np.float64(xf[2 * k + 2]))
+        vi = 0.5 * np.float64(xf[2 * k + 1]) - 0.25 * (np.float64(xf[2 * k - 1]) + np.float64(xf[2 * k + 3]))
+        p[k] = vr * vr + vi * vi
+    x1r = np.float64(xf[2])
+    x1i = np.float64(xf[3])
+    v0 = -0.5 * x1r
+    p[0] = v0 * v0
+    vr = 0.5 * x1r - 0.25 * np.float64(xf[4])
+    vi = 0.5 * x1i - 0.25 * np.float64(xf[5])
+    p[1] = vr * vr + vi * vi
+    j = m - 2 if n % 2 == 0 else m - 1
+    vr = 0.5 * np.float64(xf[2 * m - 2]) - 0.25 * (np.float64(xf[2 * m - 4]) + np.float64(xf[2 * j]))
+    vi = 0.5 * np.float64(xf[2 * m - 1]) - 0.25 * (np.float64(xf[2 * m - 3]) - np.float64(xf[2 * j + 1]))
+    p[m - 1] = vr * vr + vi * vi
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def hann_power_stats(X, n, freqs, band_lo, band_hi):
-    """Hann-windowed power spectra from plain rffts, with band sums, centroid, spread.
+def hann_power_stats(X, n, freqs, band_lo, band_hi, H):
+    """Hann-windowed power spectra from plain rffts, with band sums, centroid, spread; and the Hilbert spectra.
 
-    ``X`` (B, m) rfft of rows of length ``n`` (the DC bin is taken as 0, so
-    the row's mean does not count); the windowed spectrum by
-    :func:`_hann_row`.  Power per bin ``|Xw|^2 / (n sum w^2)``, doubled off
-    DC and Nyquist: its sum is the Hann-weighted mean square.  Returns
+    ``X`` (B, 2m): the rffts (B, m) of rows of length ``n``, viewed as real
+    numbers (``X.view(np.float32)`` for complex64, see
+    :func:`_hann_power_row`); the DC bin is taken as 0, so the row's mean
+    does not count.  Power per bin ``|Xw|^2 / (n sum w^2)``, doubled off DC
+    and Nyquist: its sum is the Hann-weighted mean square.  Returns
     (B, nb + 3): band sums over bins [band_lo, band_hi), total, centroid
     ``sum f P / sum P`` and spread ``sqrt(sum (f - c)^2 P / sum P)`` (NaN
-    without power).  ``fastmath`` here only reorders sums.
+    without power).  Also writes ``H`` (B, 2m), a real view like X: ``-i X``
+    with the DC and Nyquist (n even) bins zeroed, whose inverse rfft is the
+    Hilbert transform of the mean-removed rows.  ``fastmath`` here only
+    reorders sums.
     """
-    b, m = X.shape
+    b = X.shape[0]
+    m = X.shape[1] // 2
     nb = band_lo.shape[0]
     scale = 2.0 / (n * 0.375 * n)  # sum of the periodic Hann window squared is 3n/8
     out = np.empty((b, nb + 3))
-    v = np.empty(m, dtype=np.complex128)
     p = np.empty(m)
     for r in range(b):
-        _hann_row(X, r, n, v)
-        for k in range(m):
-            p[k] = (v[k].real * v[k].real + v[k].imag * v[k].imag) * scale
+        xr = X[r]
+        _hann_power_row(xr, n, p)
         p[0] *= 0.5
         if n % 2 == 0:
             p[m - 1] *= 0.5
@@ -432,9 +534,11 @@ def hann_power_stats(X, n, freqs, band_lo, band_hi):
         s1 = 0.0
         s2 = 0.0
         for k in range(m):
-            tot += p[k]
-            s1 += p[k] * freqs[k]
-            s2 += p[k] * freqs[k] * freqs[k]
+            q = p[k] * scale
+            p[k] = q
+            tot += q
+            s1 += q * freqs[k]
+            s2 += q * freqs[k] * freqs[k]
         for j in range(nb):
             s = 0.0
             for k in range(band_lo[j], band_hi[j]):
@@ -449,51 +553,58 @@ def hann_power_stats(X, n, freqs, band_lo, band_hi):
         else:
             out[r, nb + 1] = np.nan
             out[r, nb + 2] = np.nan
+        hr = H[r]
+        for k in range(1, m):
+            hr[2 * k] = xr[2 * k + 1]
+            hr[2 * k + 1] = -xr[2 * k]
+        hr[0] = 0.0
+        hr[1] = 0.0
+        if n % 2 == 0:
+            hr[2 * m - 2] = 0.0
+            hr[2 * m - 1] = 0.0
     return out
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def envelope_stats(x, h):
+def envelope_stats(x, h, mean, amax):
     """Envelope ``sqrt((x - mean x)^2 + h^2)`` of each row and its statistics.
 
-    ``x`` (B, n) float64, the signal; ``h`` (B, n) its Hilbert transform
-    (single precision is enough: ``_extract`` computes it with a float32
-    FFT).  Returns ``env`` (B, n) float32, the envelope ready for its own
-    float32 FFT, and (B, 3) float64: its mean, standard deviation and
-    kurtosis ``m4 / m2^2``.  The kurtosis is NaN when the envelope's
-    variance is below 1e-10 of its squared peak (a standard deviation below
-    1e-5 of the peak): at single precision that is rounding noise of a
-    constant envelope, e.g. a pure tone's; and when the envelope's peak is
-    below 1e-6 of the signal's largest magnitude (a constant signal, whose
-    envelope is rounding noise of its level).
+    ``x`` (B, n) float32 or float64, the signal; ``h`` (B, n) its Hilbert
+    transform (single precision is enough: ``_extract`` computes it with a
+    float32 FFT); ``mean`` and ``amax`` (B,): each row's mean and largest
+    magnitude (:func:`time_stats` columns 0 and 3).  Returns ``env`` (B, n)
+    float32, the envelope ready for its own float32 FFT, and (B, 3) float64:
+    its mean (of the float64 envelope), standard deviation and kurtosis
+    ``m4 / m2^2`` (of the float32 one), accumulated in float64.  The kurtosis is NaN when the envelope's variance is below
+    1e-10 of its squared peak (a standard deviation below 1e-5 of the peak):
+    at single precision that is rounding noise of a constant envelope, e.g.
+    a pure tone's; and when the envelope's peak is below 1e-6 of the
+    signal's largest magnitude (a constant signal, whose envelope is
+    rounding noise of its level).
     """
     b, n = x.shape
     env = np.empty((b, n), dtype=np.float32)
     st = np.empty((b, 3))
+    lo_s = np.empty(_LANES, dtype=np.float32)
+    hi_s = np.empty(_LANES, dtype=np.float32)
     for r in range(b):
         xr = x[r]
         hr = h[r]
         er = env[r]
-        mx = 0.0
-        amax = 0.0
-        for i in range(n):
-            mx += xr[i]
-            amax = max(amax, abs(xr[i]))
-        mx /= n
+        mx = mean[r]
         s = 0.0
-        peak = 0.0
         for i in range(n):
-            d = xr[i] - mx
-            hv = float(hr[i])
+            d = np.float64(xr[i]) - mx
+            hv = np.float64(hr[i])
             e = math.sqrt(d * d + hv * hv)
             er[i] = e
             s += e
-            peak = max(peak, e)
+        peak = np.float64(_row_min_max(er, lo_s, hi_s)[1])
         me = s / n
         m2 = 0.0
         m4 = 0.0
         for i in range(n):
-            d = float(er[i]) - me
+            d = np.float64(er[i]) - me
             d2 = d * d
             m2 += d2
             m4 += d2 * d2
@@ -504,7 +615,7 @@ def envelope_stats(x, h):
         # NaN for a constant envelope (its variance is rounding noise of the
         # peak) and for a constant signal (the envelope itself is rounding
         # noise of the signal's level: peak below 1e-6 of max |x|)
-        constant = peak <= 1e-6 * amax
+        constant = peak <= 1e-6 * amax[r]
         st[r, 2] = m4 / (m2 * m2) if (m2 > 1e-10 * peak * peak and m2 > 0.0 and not constant) else np.nan
     return env, st
 
@@ -513,60 +624,80 @@ def envelope_stats(x, h):
 def hann_peak_stats(X, n, freqs, first):
     """Largest Hann-windowed amplitude line (from bin ``first`` on) and the power centroid.
 
-    ``X`` (B, m) plain rffts of rows of length n, DC taken as 0 (the mean
-    removed); windowed by :func:`_hann_row`.  Amplitude ``2 |Xw| / sum(w)``
+    ``X`` (B, 2m): plain rffts (B, m) of rows of length n viewed as real
+    numbers, as :func:`hann_power_stats` takes them, DC taken as 0 (the mean
+    removed); windowed by :func:`_hann_power_row`.  Amplitude ``2 |Xw| / sum(w)``
     (a tone on a bin reads its amplitude).  Returns (B, 3): peak amplitude,
-    its frequency, and the centroid of ``|Xw|^2`` over bins >= 1.
+    its frequency (the first bin of the largest), and the centroid of
+    ``|Xw|^2`` over bins >= 1.
     """
-    b, m = X.shape
+    b = X.shape[0]
+    m = X.shape[1] // 2
     out = np.empty((b, 3))
-    v = np.empty(m, dtype=np.complex128)
     a2 = np.empty(m)
+    best = np.empty(_LANES)
+    idx = np.empty(_LANES, dtype=np.int64)
     for r in range(b):
-        _hann_row(X, r, n, v)
-        for k in range(m):
-            a2[k] = v[k].real * v[k].real + v[k].imag * v[k].imag
+        _hann_power_row(X[r], n, a2)
         s0 = 0.0
         s1 = 0.0
         for k in range(1, m):
             s0 += a2[k]
             s1 += a2[k] * freqs[k]
-        kb = -1
-        best = -1.0
-        for k in range(first, m):
-            if a2[k] > best:
-                best = a2[k]
-                kb = k
-        out[r, 0] = 2.0 * math.sqrt(best) / (0.5 * n) if kb >= 0 else np.nan
-        out[r, 1] = freqs[kb] if kb >= 0 else np.nan
+        if first < m:
+            kb = _row_argmax(a2, first, best, idx)
+            out[r, 0] = 2.0 * math.sqrt(a2[kb]) / (0.5 * n)
+            out[r, 1] = freqs[kb]
+        else:
+            out[r, 0] = np.nan
+            out[r, 1] = np.nan
         out[r, 2] = s1 / s0 if s0 > 0.0 else np.nan
     return out
 
 
-@njit(cache=True)
-def sk_stats(spec, k0, k1):
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def sk_stats(spec, k0, k1, hann):
     """Spectral kurtosis per frequency over STFT frames, reduced to max, argmax, mean.
 
-    ``spec`` (B, F, K) complex STFT (F frames, K frequency bins); only bins
-    ``k0 <= k < k1`` are used.  ``SK_k = mean |X|^4 / (mean |X|^2)^2 - 2``
-    (Antoni 2006, eq. 11).  Returns (B, 3): max over those bins, the bin of
-    the max counted from k0, and the mean; bins with no power are left out
-    (all NaN if none has power).
+    ``spec`` (B, F, 2K): a complex STFT (F frames, K frequency bins) viewed
+    as real numbers (``spec.view(np.float32)``, see :func:`_hann_power_row`);
+    only bins ``k0 <= k < k1`` are used.  With ``hann`` the frames are the plain
+    rffts of unwindowed frames, and each bin is first Hann-windowed by the
+    three-tap convolution ``0.5 X[k] - 0.25 (X[k-1] + X[k+1])`` (the
+    periodic Hann window; needs ``1 <= k0`` and ``k1 <= K - 1``), which
+    saves multiplying the frames by the window.  ``SK_k = mean |X|^4 /
+    (mean |X|^2)^2 - 2`` (Antoni 2006, eq. 11).  Returns (B, 3): max over
+    those bins, the bin of the max counted from k0, and the mean; bins with
+    no power are left out (all NaN if none has power).  Sums in float64.
     """
     b, f, _ = spec.shape
     k = k1 - k0
     out = np.empty((b, 3))
-    m2 = np.empty(k)
-    m4 = np.empty(k)
+    acc = np.empty((2, k))
+    m2 = acc[0]
+    m4 = acc[1]
     for r in range(b):
         m2[:] = 0.0
         m4[:] = 0.0
         for t in range(f):
-            for j in range(k):
-                v = spec[r, t, k0 + j]
-                p = v.real * v.real + v.imag * v.imag
-                m2[j] += p
-                m4[j] += p * p
+            # the bins used as a slice from offset 0: indices that cannot be
+            # negative, so no wraparound checks (3x faster)
+            if hann:
+                row = spec[r, t, 2 * k0 - 2:2 * k1 + 2]
+                for j in range(k):
+                    c = 2 * j + 2
+                    vr = 0.5 * np.float64(row[c]) - 0.25 * (np.float64(row[c - 2]) + np.float64(row[c + 2]))
+                    vi = 0.5 * np.float64(row[c + 1]) - 0.25 * (np.float64(row[c - 1]) + np.float64(row[c + 3]))
+                    p = vr * vr + vi * vi
+                    m2[j] += p
+                    m4[j] += p * p
+            else:
+                row = spec[r, t, 2 * k0:2 * k1]
+                for j in range(k):
+                    c = 2 * j
+                    p = np.float64(row[c]) * np.float64(row[c]) + np.float64(row[c + 1]) * np.float64(row[c + 1])
+                    m2[j] += p
+                    m4[j] += p * p
         best = -np.inf
         kb = -1
         tot = 0.0

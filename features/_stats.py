@@ -58,11 +58,20 @@ def time_features(x) -> dict[str, np.ndarray]:
     ConfigError
         If a window has fewer than 2 samples.
     """
-    a = np.asarray(x, dtype=np.float64)
+    a = np.asarray(x)
+    if a.dtype != np.float32:
+        a = a.astype(np.float64, copy=False)  # float32 stays: the kernel sums in float64
     if a.ndim == 0 or a.shape[-1] < 2:
         raise ConfigError("x", a.shape, "an array whose last axis has >= 2 samples")
     lead = a.shape[:-1]
     s = _kernels.time_stats(np.ascontiguousarray(a.reshape(-1, a.shape[-1])))
+    return _from_stats(s, lead)
+
+
+def _from_stats(s: np.ndarray, lead: tuple = None) -> dict[str, np.ndarray]:
+    """The features of :data:`TIME_FEATURES` from :func:`_kernels.time_stats`' (B, 9) columns."""
+    if lead is None:
+        lead = s.shape[:1]
     col = {name: s[:, i].reshape(lead) for i, name in enumerate(_kernels.TIME_STATS)}
     with np.errstate(invalid="ignore", divide="ignore"):
         rms, peak, am, sq = col["rms"], col["peak"], col["abs_mean"], col["sqrt_abs_mean"]

@@ -104,6 +104,28 @@ def test_time_stats_matches_twin(n):
     x = RNG.standard_normal((5, n)) * 3.0 + 1.5
     x[4] = 2.0  # a constant row: skewness and kurtosis NaN
     np.testing.assert_allclose(_kernels.time_stats(x), naive_time_stats(x), rtol=1e-10, atol=1e-12)
+    # float32 rows: the statistics of their float64 copy, to rounding of the sums
+    x32 = x.astype(np.float32)
+    np.testing.assert_allclose(_kernels.time_stats(x32), naive_time_stats(x32.astype(np.float64)), rtol=1e-10,
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [1, 5, 63, 64, 65, 1000, 1031])
+def test_row_min_max_and_argmax_match_numpy(n):
+    lo, hi = np.empty(_kernels._LANES), np.empty(_kernels._LANES)
+    best, idx = np.empty(_kernels._LANES), np.empty(_kernels._LANES, dtype=np.int64)
+    for trial in range(3):
+        x = RNG.standard_normal(n)
+        if trial == 1:
+            x = np.round(x)  # ties: the first index wins, as numpy's
+        if trial == 2:
+            x[:] = 1.0
+        assert _kernels._row_min_max(x, lo, hi) == (x.min(), x.max())
+        x32 = x.astype(np.float32)
+        lo32, hi32 = np.empty(_kernels._LANES, dtype=np.float32), np.empty(_kernels._LANES, dtype=np.float32)
+        assert _kernels._row_min_max(x32, lo32, hi32) == (x32.min(), x32.max())
+        for k0 in sorted({0, min(3, n - 1), n - 1}):
+            assert _kernels._row_argmax(x, k0, best, idx) == k0 + np.argmax(x[k0:])
 
 
 def test_central_moments_matches_twin():
@@ -197,13 +219,24 @@ def test_hann_power_stats_matches_windowed_fft(n):
     lo = np.searchsorted(freqs, [0.0, 300.0, 1000.0])
     hi = np.searchsorted(freqs, [300.0, 1000.0, 2500.1])
     X = np.fft.rfft(x, axis=-1)
-    X[:, 0] = 0.0
-    got = _kernels.hann_power_stats(X, n, freqs, lo, hi)
+    X[:, 0] = 123.0  # the DC bin is not used
+    H = np.empty_like(X)
+    got = _kernels.hann_power_stats(X.view(np.float64), n, freqs, lo, hi, H.view(np.float64))
     bands = np.stack([p[:, a:b].sum(axis=1) for a, b in zip(lo, hi)], axis=1)
     c = (p * freqs).sum(1) / p.sum(1)
     spread = np.sqrt((p * (freqs - c[:, None]) ** 2).sum(1) / p.sum(1))
     want = np.column_stack([bands, p.sum(1), c, spread])
     np.testing.assert_allclose(got, want, rtol=1e-10)
+    # H is the Hilbert transform's spectrum: its inverse is scipy's imaginary part of the analytic signal
+    want_h = np.imag(scipy.signal.hilbert(x - x.mean(axis=1, keepdims=True), axis=-1))
+    np.testing.assert_allclose(np.fft.irfft(H, n=n, axis=-1), want_h, rtol=0, atol=1e-12 * np.abs(want_h).max())
+    # complex64 spectra (the feature table's): the same to single precision
+    X32 = X.astype(np.complex64)
+    H32 = np.empty_like(X32)
+    np.testing.assert_allclose(_kernels.hann_power_stats(X32.view(np.float32), n, freqs, lo, hi, H32.view(np.float32)),
+                               want, rtol=1e-5)
+    assert H32.dtype == np.complex64
+    np.testing.assert_allclose(H32, H.astype(np.complex64), rtol=0, atol=1e-6 * np.abs(H).max())
 
 
 def test_envelope_stats_matches_scipy_hilbert():
@@ -211,7 +244,7 @@ def test_envelope_stats_matches_scipy_hilbert():
     x = RNG.standard_normal((2, n)) + 1.0
     X = np.fft.rfft(x, axis=-1) * -1j
     X[:, 0] = 0.0
-    env, st = _kernels.envelope_stats(x, np.fft.irfft(X, n=n, axis=-1))
+    env, st = _kernels.envelope_stats(x, np.fft.irfft(X, n=n, axis=-1), x.mean(1), np.abs(x).max(1))
     want = np.abs(scipy.signal.hilbert(x - x.mean(axis=1, keepdims=True), axis=-1))
     assert env.dtype == np.float32  # the envelope goes on to a single-precision FFT
     np.testing.assert_allclose(env, want, rtol=1e-6, atol=1e-7)
@@ -224,7 +257,13 @@ def test_envelope_stats_matches_scipy_hilbert():
     tone = np.cos(2 * np.pi * 50 * t)[None, :]
     T = np.fft.rfft(tone, axis=-1).astype(np.complex64) * np.complex64(-1j)
     T[:, 0] = 0.0
-    assert np.isnan(_kernels.envelope_stats(tone, np.fft.irfft(T, n=n, axis=-1))[1][0, 2])
+    assert np.isnan(_kernels.envelope_stats(tone, np.fft.irfft(T, n=n, axis=-1), tone.mean(1),
+                                            np.abs(tone).max(1))[1][0, 2])
+    # float32 signal and Hilbert transform (the feature table's): the same to single precision
+    env32, st32 = _kernels.envelope_stats(x.astype(np.float32), np.fft.irfft(X, n=n, axis=-1).astype(np.float32),
+                                          x.astype(np.float32).astype(np.float64).mean(1), np.abs(x).max(1))
+    np.testing.assert_allclose(env32, want, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(st32, st, rtol=1e-5)
 
 
 def test_hann_peak_stats_matches_windowed_fft():
@@ -234,19 +273,24 @@ def test_hann_peak_stats_matches_windowed_fft():
     freqs, _, spec, w = naive_hann_power(x, fs)
     a = np.abs(spec) * 2 / w.sum()
     X = np.fft.rfft(x, axis=-1)
-    X[:, 0] = 0.0
-    got = _kernels.hann_peak_stats(X, n, freqs, 2)
+    X[:, 0] = 55.0  # the DC bin is not used
+    got = _kernels.hann_peak_stats(X.view(np.float64), n, freqs, 2)
     k = 2 + np.argmax(a[:, 2:], axis=1)
     p = np.abs(spec[:, 1:]) ** 2
     want = np.column_stack([a[np.arange(2), k], freqs[k], (p * freqs[1:]).sum(1) / p.sum(1)])
     np.testing.assert_allclose(got, want, rtol=1e-10)
     assert got[0, 0] == pytest.approx(0.7, rel=1e-12) and got[0, 1] == 37.0
+    np.testing.assert_allclose(_kernels.hann_peak_stats(X.astype(np.complex64).view(np.float32), n, freqs, 2), want,
+                               rtol=1e-5)
+    # no bin from `first` on
+    assert np.isnan(_kernels.hann_peak_stats(X[:, :5].copy().view(np.float64), 8, freqs[:5], 5)[:, :2]).all()
 
 
 def test_sk_stats_matches_formula():
     spec = RNG.standard_normal((2, 30, 17)) + 1j * RNG.standard_normal((2, 30, 17))
     spec[1, :, 5] = 0.0  # a bin without power is left out
-    got = _kernels.sk_stats(np.concatenate([spec, spec[..., :3]], axis=-1), 0, 17)  # bins beyond k1 unused
+    # bins beyond k1 unused
+    got = _kernels.sk_stats(np.concatenate([spec, spec[..., :3]], axis=-1).view(np.float64), 0, 17, False)
     p = np.abs(spec) ** 2
     with np.errstate(invalid="ignore"):
         sk = (p ** 2).mean(axis=1) / p.mean(axis=1) ** 2 - 2
@@ -256,3 +300,21 @@ def test_sk_stats_matches_formula():
         assert got[r, 1] == np.flatnonzero(ok)[np.argmax(sk[r][ok])]
         assert got[r, 2] == pytest.approx(np.mean(sk[r][ok]), rel=1e-12)
 
+
+
+@pytest.mark.parametrize("nper", [16, 256])
+def test_sk_stats_of_plain_frames_matches_the_hann_windowed_stft(nper):
+    # hann=True windows plain frame spectra in the kernel: as the STFT of Hann-windowed frames
+    x = RNG.standard_normal((3, 40 * nper)) + 0.5
+    x[1] += 4.0 * (RNG.random(40 * nper) < 0.01)  # impulsive: a large SK
+    frames = x.reshape(3, 40, nper)
+    want = _kernels.sk_stats(np.fft.rfft(frames * scipy.signal.get_window("hann", nper), axis=-1).view(np.float64), 2,
+                             nper // 2, False)
+    got = _kernels.sk_stats(np.fft.rfft(frames, axis=-1).view(np.float64), 2, nper // 2, True)
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+    f, sk = _spectral.spectral_kurtosis(x, sample_rate=1.0, nperseg=nper)
+    np.testing.assert_allclose(got[:, 0], np.nanmax(sk, axis=1), rtol=1e-10)
+    np.testing.assert_allclose(got[:, 2], np.nanmean(sk, axis=1), rtol=1e-10, atol=1e-12)
+    got32 = _kernels.sk_stats(np.fft.rfft(frames.astype(np.float32), axis=-1).astype(np.complex64).view(np.float32), 2,
+                              nper // 2, True)
+    np.testing.assert_allclose(got32[:, [0, 2]], want[:, [0, 2]], rtol=1e-4, atol=1e-5)
