@@ -209,6 +209,49 @@ def central_moments(x, max_order):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"}, error_model="numpy")
+def _cubic_block(x, pp, out, b0, first, w):
+    """Outputs ``b0 .. b0 + pp.size - 1`` of :func:`interp_cubic` into ``out`` (C, m), at positions ``pp``.
+
+    ``first`` (bs,) uint64 and ``w`` (4, bs) float64 scratch, bs >= pp.size.
+    The stencils and weights of the block are computed once for all rows,
+    then each row is a gather.  Unsigned indices: numba checks a signed
+    index for wraparound, which keeps the gather from vectorising.
+    """
+    c, n = x.shape
+    nb = pp.shape[0]
+    w0 = w[0]
+    w1 = w[1]
+    w2 = w[2]
+    w3 = w[3]
+    for j in range(nb):
+        p = pp[j]
+        # stencil i0..i0+3 around p (i0 = floor(p) - 1, p >= 0), kept inside the array
+        i0 = min(max(int(p) - 1, 0), n - 4)
+        t = p - i0  # position within the stencil, in [0, 3]
+        a = t - 1.0
+        b = t - 2.0
+        d = t - 3.0
+        first[j] = i0
+        w0[j] = -(a * b * d) * (1.0 / 6.0)
+        w1[j] = t * b * d * 0.5
+        w2[j] = -t * a * d * 0.5
+        w3[j] = t * a * b * (1.0 / 6.0)
+    one = np.uint64(1)
+    two = np.uint64(2)
+    three = np.uint64(3)
+    for r in range(c):
+        xr = x[r]
+        orow = out[r, b0:b0 + nb]
+        for j in range(nb):
+            i0 = first[j]
+            orow[j] = w0[j] * xr[i0] + w1[j] * xr[i0 + one] + w2[j] * xr[i0 + two] + w3[j] * xr[i0 + three]
+
+
+#: outputs per block of the cubic interpolation: its stencils and weights stay in cache
+_CUBIC_BLOCK = 1024
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"}, error_model="numpy")
 def interp_cubic(x, pos):
     """Four-point (cubic Lagrange) interpolation of each row of ``x`` at ``pos``.
 
@@ -225,31 +268,10 @@ def interp_cubic(x, pos):
     c, n = x.shape
     m = pos.shape[0]
     out = np.empty((c, m), dtype=x.dtype)
-    bs = 2048  # outputs per block: the stencils and weights of a block stay in cache
-    first = np.empty(bs, dtype=np.int64)
-    w = np.empty((bs, 4))
-    for b0 in range(0, m, bs):
-        nb = min(bs, m - b0)
-        for j in range(nb):
-            p = pos[b0 + j]
-            # stencil i0..i0+3 around p (i0 = floor(p) - 1, p >= 0), kept inside the array
-            i0 = min(max(int(p) - 1, 0), n - 4)
-            t = p - i0  # position within the stencil, in [0, 3]
-            a = t - 1.0
-            b = t - 2.0
-            d = t - 3.0
-            first[j] = i0
-            w[j, 0] = -(a * b * d) * (1.0 / 6.0)
-            w[j, 1] = t * b * d * 0.5
-            w[j, 2] = -t * a * d * 0.5
-            w[j, 3] = t * a * b * (1.0 / 6.0)
-        for r in range(c):
-            xr = x[r]
-            orow = out[r]
-            for j in range(nb):
-                i0 = first[j]
-                orow[b0 + j] = (w[j, 0] * xr[i0] + w[j, 1] * xr[i0 + 1] + w[j, 2] * xr[i0 + 2]
-                                + w[j, 3] * xr[i0 + 3])
+    first = np.empty(_CUBIC_BLOCK, dtype=np.uint64)
+    w = np.empty((4, _CUBIC_BLOCK))
+    for b0 in range(0, m, _CUBIC_BLOCK):
+        _cubic_block(x, pos[b0:min(m, b0 + _CUBIC_BLOCK)], out, b0, first, w)
     return out
 
 
@@ -280,47 +302,92 @@ def rising_edges(tacho, threshold):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def _upsample2_row(xr, c, o2):
+    """:func:`upsample2` of one row ``xr`` (n,) into ``o2`` (2n - 1,)."""
+    n = xr.shape[0]
+    k = c.shape[0]
+    lo = k - 1
+    hi = n - k  # odd sample i is interior when lo <= i < hi
+    if k == 6 and hi > lo:
+        # the default half-band (_tracking._HALFBAND), its six taps written
+        # out: one pass, every index >= 0 (no wraparound checks), 3x faster
+        # than tap by tap
+        c0 = c[0]
+        c1 = c[1]
+        c2 = c[2]
+        c3 = c[3]
+        c4 = c[4]
+        c5 = c[5]
+        a = xr[0:n]
+        o = o2[2 * lo:2 * hi]
+        for j in range(hi - lo):
+            s = (c0 * (np.float64(a[j + 5]) + np.float64(a[j + 6])) + c1 * (np.float64(a[j + 4]) + np.float64(a[j + 7]))
+                 + c2 * (np.float64(a[j + 3]) + np.float64(a[j + 8])) + c3 * (np.float64(a[j + 2]) + np.float64(a[j + 9]))
+                 + c4 * (np.float64(a[j + 1]) + np.float64(a[j + 10]))
+                 + c5 * (np.float64(a[j]) + np.float64(a[j + 11])))
+            o[2 * j] = a[j + 5]
+            o[2 * j + 1] = s
+    elif hi > lo:
+        # tap by tap over blocks: a multiply-add the compiler vectorises
+        acc = np.empty(256)
+        i = lo
+        while i < hi:
+            nb = min(256, hi - i)
+            for j in range(nb):
+                acc[j] = 0.0
+            for m in range(k):
+                cm = c[m]
+                a = xr[i - m:i - m + nb]
+                b = xr[i + 1 + m:i + 1 + m + nb]
+                for j in range(nb):
+                    acc[j] += cm * (np.float64(a[j]) + np.float64(b[j]))
+            seg = xr[i:i + nb]
+            o = o2[2 * i:2 * i + 2 * nb]
+            for j in range(nb):
+                o[2 * j] = seg[j]
+                o[2 * j + 1] = acc[j]
+            i += nb
+    # the ends (odd samples i < lo and i >= hi; all of them if there is no
+    # interior): samples beyond the row are its end samples
+    for part in range(2):
+        start = 0 if part == 0 else max(lo, hi)
+        stop = min(lo, n - 1) if part == 0 else n - 1
+        for i in range(start, stop):
+            s = 0.0
+            for m in range(k):
+                s += c[m] * (np.float64(xr[max(i - m, 0)]) + np.float64(xr[min(i + 1 + m, n - 1)]))
+            o2[2 * i] = xr[i]
+            o2[2 * i + 1] = s
+    o2[2 * n - 2] = xr[n - 1]
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def upsample2(x, c):
     """Band-limited 2x upsampling of each row of ``x`` (C, n) -> (C, 2n - 1).
 
     Even outputs are the samples themselves; odd output 2i+1 is the
     half-sample interpolation ``sum_m c[m] (x[i - m] + x[i + 1 + m])``, the
     odd polyphase branch of a symmetric half-band low-pass (``c`` (K,), sum
-    0.5, from ``_tracking._HALFBAND``).  Samples beyond the ends are taken as
-    the end samples (a constant extension: no step at the edges).
-    ``fastmath`` here only reorders this sum of products.
+    0.5, from ``_tracking._HALFBAND``), summed in float64.  Samples beyond
+    the ends are taken as the end samples (a constant extension: no step at
+    the edges).  ``fastmath`` here only reorders this sum of products.
     """
     nc, n = x.shape
-    k = c.shape[0]
     out = np.empty((nc, 2 * n - 1), dtype=x.dtype)
-    odd = np.empty(n - 1)
-    lo = k - 1
-    hi = n - k  # odd sample i is interior when lo <= i < hi
     for r in range(nc):
-        xr = x[r]
-        odd[:] = 0.0
-        if hi > lo:
-            # tap by tap over contiguous slices: a multiply-add the compiler vectorises
-            o = odd[lo:hi]
-            for m in range(k):
-                cm = c[m]
-                a = xr[lo - m:hi - m]
-                b = xr[lo + 1 + m:hi + 1 + m]
-                for i in range(o.shape[0]):
-                    o[i] += cm * (a[i] + b[i])
-        for i in range(n - 1):
-            if lo <= i < hi:
-                continue
-            s = 0.0
-            for m in range(k):
-                s += c[m] * (xr[max(i - m, 0)] + xr[min(i + 1 + m, n - 1)])
-            odd[i] = s
-        o2 = out[r]
-        for i in range(n - 1):
-            o2[2 * i] = xr[i]
-            o2[2 * i + 1] = odd[i]
-        o2[2 * n - 2] = xr[n - 1]
+        _upsample2_row(x[r], c, out[r])
     return out
+
+
+@njit(cache=True)
+def _spline_at(coef, u):
+    """The cubic spline of :func:`spline_times` at one ``u`` (0 <= u <= K - 1)."""
+    nseg = coef.shape[1]
+    s = int(u)
+    if s > nseg - 1:
+        s = nseg - 1
+    d = u - s
+    return ((coef[0, s] * d + coef[1, s]) * d + coef[2, s]) * d + coef[3, s]
 
 
 @njit(cache=True)
@@ -333,15 +400,44 @@ def spline_times(coef, step, j0, count):
     ``t(u_j)``.  Knots at the integers make the interval of u just
     ``floor(u)``: no search.
     """
-    nseg = coef.shape[1]
     out = np.empty(count)
     for i in range(count):
-        u = (j0 + i) * step
-        s = int(u)
-        if s > nseg - 1:
-            s = nseg - 1
-        d = u - s
-        out[i] = ((coef[0, s] * d + coef[1, s]) * d + coef[2, s]) * d + coef[3, s]
+        out[i] = _spline_at(coef, (j0 + i) * step)
+    return out
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz", "arcp"}, error_model="numpy")
+def resample_upsampled(rows, coef, step, j0, count, fs, c):
+    """Order tracking of a stretch: angle samples j0 .. j0 + count - 1 of ``rows`` (C, n), (C, count).
+
+    One call for what ``_tracking._AnglePlan.resample`` does with
+    ``oversample=2``: the time of each angle sample from the spline
+    (:func:`spline_times` with ``coef``, ``step``), the 2x upsampling
+    (:func:`upsample2` with the half-band ``c``) of only the stretch of the
+    rows that these samples need plus the filter's margin, and the cubic
+    interpolation (:func:`interp_cubic`) at ``2 fs t`` on it (clipped to the
+    stretch).  ``fs`` the rows' sample rate, Hz; the times increase, so the
+    first and last give the stretch.  Returns the dtype of ``rows``.
+    """
+    nc, n = rows.shape
+    margin = c.shape[0] + 3
+    i0 = min(max(int(_spline_at(coef, j0 * step) * fs) - margin, 0), n - 1)
+    i1 = min(int(_spline_at(coef, (j0 + count - 1) * step) * fs) + margin + 2, n)
+    up = np.empty((nc, 2 * (i1 - i0) - 1), dtype=rows.dtype)
+    for r in range(nc):
+        _upsample2_row(rows[r, i0:i1], c, up[r])
+    top = up.shape[1] - 1.0
+    out = np.empty((nc, count), dtype=rows.dtype)
+    pp = np.empty(_CUBIC_BLOCK)
+    first = np.empty(_CUBIC_BLOCK, dtype=np.uint64)
+    w = np.empty((4, _CUBIC_BLOCK))
+    for b0 in range(0, count, _CUBIC_BLOCK):
+        nb = min(_CUBIC_BLOCK, count - b0)
+        for j in range(nb):
+            p = _spline_at(coef, (j0 + b0 + j) * step) * (2.0 * fs)
+            p -= 2.0 * i0
+            pp[j] = min(max(p, 0.0), top)
+        _cubic_block(up, pp[:nb], out, b0, first, w)
     return out
 
 

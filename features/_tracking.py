@@ -317,22 +317,18 @@ class _AnglePlan:
         """
         fs = self.sample_rate
         n = self.n_samples
-        t = self.times(j0, count)
         if self.oversample == 1:
-            return _kernels.interp_cubic(rows, np.clip(t * fs, 0.0, n - 1.0))
+            return _kernels.interp_cubic(rows, np.clip(self.times(j0, count) * fs, 0.0, n - 1.0))
         # Cubic interpolation passes everything at a whole-sample offset and
         # low-passes at a half-sample one, so broadband noise comes out with a
         # variance that swings with the offset: a mixture of Gaussians whose
         # kurtosis reads 3.08, not 3 (and M8A 12 % high).  A band-limited 2x
         # upsampling first leaves the cubic step only content below a quarter
         # of its rate, where its response hardly depends on the offset.
-        margin = _HALFBAND.size + 3
-        i0 = min(max(int(t[0] * fs) - margin, 0), n - 1)  # the times increase: t[0] and t[-1] are the ends
-        i1 = min(int(t[-1] * fs) + margin + 2, n)
-        up = _kernels.upsample2(np.ascontiguousarray(rows[:, i0:i1]), _HALFBAND)
-        pos = t * (2.0 * fs)  # positions on the upsampled stretch
-        pos -= 2.0 * i0
-        return _kernels.interp_cubic(up, np.clip(pos, 0.0, up.shape[1] - 1.0, out=pos))
+        # All in one kernel: the spline's times, the upsampling of only the
+        # stretch of the signal they need (plus the filter's margin), and the
+        # interpolation at 2 fs t on it (_kernels.resample_upsampled).
+        return _kernels.resample_upsampled(rows, self.coef, self.step, j0, count, fs, _HALFBAND)
 
 
 def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_per_rev, tacho_smoothing,

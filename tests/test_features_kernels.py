@@ -160,6 +160,42 @@ def test_upsample2_matches_twin(n):
                                atol=1e-12)
 
 
+@pytest.mark.parametrize("taps", [1, 3, 8])
+def test_upsample2_with_other_tap_counts_matches_twin(taps):
+    # the six-tap half-band has its own unrolled loop; other filters take the general one
+    c = RNG.standard_normal(taps)
+    for n in (2, 2 * taps, 2 * taps + 1, 300):
+        x = RNG.standard_normal((2, n))
+        np.testing.assert_allclose(_kernels.upsample2(x, c), naive_upsample2(x, c), rtol=1e-12, atol=1e-12)
+    x32 = RNG.standard_normal((2, 300)).astype(np.float32)
+    got = _kernels.upsample2(x32, _HALFBAND)
+    assert got.dtype == np.float32
+    np.testing.assert_allclose(got, naive_upsample2(x32.astype(np.float64), _HALFBAND), rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("j0, count", [(0, 1), (0, 2900), (37, 1500), (1111, 1789)])
+def test_resample_upsampled_matches_spline_upsampling_and_cubic_twins(j0, count):
+    # the fused kernel: spline times (scipy), the stretch they need upsampled, cubic interpolation there
+    fs = 1000.0
+    n = 3000
+    rows = RNG.standard_normal((2, n))
+    knots = np.cumsum(RNG.uniform(0.095, 0.105, 31))  # input revolutions at ~10 Hz
+    spline = scipy.interpolate.CubicSpline(np.arange(31.0), knots)
+    step = 1.0 / 100  # 100 angle samples per revolution
+    got = _kernels.resample_upsampled(rows, np.ascontiguousarray(spline.c), step, j0, count, fs, _HALFBAND)
+    t = spline((j0 + np.arange(count)) * step)
+    margin = _HALFBAND.size + 3
+    i0 = min(max(int(t[0] * fs) - margin, 0), n - 1)
+    i1 = min(int(t[-1] * fs) + margin + 2, n)
+    up = naive_upsample2(rows[:, i0:i1], _HALFBAND)
+    want = naive_interp_cubic(up, np.clip(t * 2 * fs - 2 * i0, 0, up.shape[1] - 1))
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+    got32 = _kernels.resample_upsampled(rows.astype(np.float32), np.ascontiguousarray(spline.c), step, j0, count, fs,
+                                        _HALFBAND)
+    assert got32.dtype == np.float32
+    np.testing.assert_allclose(got32, want, rtol=1e-5, atol=1e-5)
+
+
 def test_spline_times_matches_scipy():
     knots = np.cumsum(RNG.uniform(0.04, 0.06, 30))
     spline = scipy.interpolate.CubicSpline(np.arange(30.0), knots)
