@@ -270,8 +270,15 @@ def _real_view(z: np.ndarray) -> np.ndarray:
     return z.view(np.float32 if z.dtype == np.complex64 else np.float64)
 
 
-def _spectral_families(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """bands, spectral and envelope families of a (B, n) batch.
+def _spectral_raw(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None = None) -> np.ndarray:
+    """What the bands, spectral and envelope families need of a (B, n) batch: (B, nb + 12).
+
+    Columns: the nb band powers, total power, centroid, spread
+    (:func:`_kernels.hann_power_stats`); the spectral kurtosis' max, its bin
+    and mean (:func:`_kernels.sk_stats`, NaN for windows too short);
+    envelope mean, std, kurtosis (:func:`_kernels.envelope_stats`); envelope
+    spectrum peak, its frequency, centroid (:func:`_kernels.hann_peak_stats`).
+    :func:`_spectral_columns` names them.
 
     Three real FFTs of length n per row: the signal (its Hann spectrum taken
     from the plain one by a three-tap convolution in ``_kernels``), the
@@ -290,7 +297,8 @@ def _spectral_families(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | 
     """
     b, n = xt.shape
     freqs, band_lo, band_hi, nper, f_sk = _spectral_setup(n, fs, bands_hz)
-    out: dict[str, np.ndarray] = {}
+    nb = len(bands_hz)
+    out = np.empty((b, nb + 12))
     x32 = xt if xt.dtype == np.float32 else xt.astype(np.float32)
     if stats is None:
         stats = _kernels.time_stats(x32)
@@ -299,37 +307,50 @@ def _spectral_families(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | 
     # signal of scipy.signal.hilbert, with one real inverse FFT instead of a
     # complex one), written by the same pass that sums the power spectrum
     H = np.empty_like(X)
-    ps = _kernels.hann_power_stats(_real_view(X), n, freqs, band_lo, band_hi, _real_view(H))
-    for j, (lo, hi) in enumerate(bands_hz):
-        out[_band_name(lo, hi)] = ps[:, j] if lo < fs / 2 else np.full(b, np.nan)
-    out["centroid_hz"] = ps[:, len(bands_hz) + 1]
-    out["spread_hz"] = ps[:, len(bands_hz) + 2]
+    out[:, : nb + 3] = _kernels.hann_power_stats(_real_view(X), n, freqs, band_lo, band_hi, _real_view(H))
     if nper:
         count = n // nper
         frames = x32[:, : count * nper].reshape(b, count, nper)  # a view: no copy
         # each frame's own mean is not removed: DC and the bin next to it,
         # where the window leaks it, are left out of the spectral kurtosis
-        sk = _kernels.sk_stats(_real_view(scipy.fft.rfft(frames, axis=-1)), 2, nper // 2, True)
-        ok = np.isfinite(sk[:, 1])
-        out["sk_max"] = sk[:, 0]
-        out["sk_max_hz"] = np.where(ok, f_sk[np.where(ok, sk[:, 1], 0).astype(np.int64)], np.nan)
-        out["sk_mean"] = sk[:, 2]
+        out[:, nb + 3: nb + 6] = _kernels.sk_stats(_real_view(scipy.fft.rfft(frames, axis=-1)), 2, nper // 2, True)
     else:
-        for k in ("sk_max", "sk_max_hz", "sk_mean"):
-            out[k] = np.full(b, np.nan)
-    env, st = _kernels.envelope_stats(x32, scipy.fft.irfft(H, n=n, axis=-1, overwrite_x=True),
-                                      stats[:, 0], stats[:, 3])
-    out["env.mean"] = st[:, 0]
-    out["env.std"] = st[:, 1]
-    out["env.kurtosis"] = st[:, 2]
+        out[:, nb + 3: nb + 6] = np.nan
+    env, out[:, nb + 6: nb + 9] = _kernels.envelope_stats(x32, scipy.fft.irfft(H, n=n, axis=-1, overwrite_x=True),
+                                                          stats[:, 0], stats[:, 3])
     # the kernel takes the DC bin as 0; bins 0 and 1 hold the window's
     # leakage of the mean: the peak is sought from bin 2
-    E = scipy.fft.rfft(env, axis=-1, overwrite_x=True)
-    es = _kernels.hann_peak_stats(_real_view(E), n, freqs, 2) if E.shape[-1] > 2 else np.full((b, 3), np.nan)
-    out["env.peak"] = es[:, 0]
-    out["env.peak_hz"] = es[:, 1]
-    out["env.centroid_hz"] = es[:, 2]
+    if n // 2 + 1 > 2:
+        out[:, nb + 9:] = _kernels.hann_peak_stats(_real_view(scipy.fft.rfft(env, axis=-1, overwrite_x=True)), n,
+                                                   freqs, 2)
+    else:
+        out[:, nb + 9:] = np.nan
     return out
+
+
+def _spectral_columns(raw: np.ndarray, n: int, fs: float, bands_hz) -> dict[str, np.ndarray]:
+    """The named columns of the bands, spectral and envelope families from :func:`_spectral_raw` (..., nb + 12)."""
+    f_sk = _spectral_setup(n, fs, bands_hz)[4]
+    nb = len(bands_hz)
+    out: dict[str, np.ndarray] = {}
+    for j, (lo, hi) in enumerate(bands_hz):
+        out[_band_name(lo, hi)] = raw[..., j] if lo < fs / 2 else np.full(raw.shape[:-1], np.nan)
+    out["centroid_hz"] = raw[..., nb + 1]
+    out["spread_hz"] = raw[..., nb + 2]
+    out["sk_max"] = raw[..., nb + 3]
+    kb = raw[..., nb + 4]
+    ok = np.isfinite(kb)
+    out["sk_max_hz"] = (np.where(ok, f_sk[np.where(ok, kb, 0).astype(np.int64)], np.nan) if f_sk is not None
+                        else np.full(kb.shape, np.nan))
+    out["sk_mean"] = raw[..., nb + 5]
+    for i, k in enumerate(_ENVELOPE):
+        out[k] = raw[..., nb + 6 + i]
+    return out
+
+
+def _spectral_families(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """bands, spectral and envelope families of a (B, n) batch, by name (see :func:`_spectral_raw`)."""
+    return _spectral_columns(_spectral_raw(xt, fs, bands_hz, stats), xt.shape[-1], fs, bands_hz)
 
 
 @dataclass(frozen=True, eq=False)
@@ -381,8 +402,8 @@ def _mesh_plan(n: int, spr: int, kin: Kinematics, harmonics: int, sidebands: int
                      orders=orders, resolution=spr / n)
 
 
-def _mesh_apply(plan: _MeshPlan, X: np.ndarray) -> tuple[np.ndarray, list]:
-    """(B, named + H) amplitudes then sideband ratios, from rffts X of angle windows; and the
+def _mesh_coef(plan: _MeshPlan, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
+    """The line fit's coefficients (B, 1 + 2G) and groups from rffts X of angle windows; and the
     fit's warnings (merged named lines) to re-raise with the file name."""
     coef, groups, merged, ill = _hann_fit_rfft(X, plan.n, plan.key)
     # a merge that involves a named line is worth a warning; one among nuisance lines is not
@@ -392,6 +413,11 @@ def _mesh_apply(plan: _MeshPlan, X: np.ndarray) -> tuple[np.ndarray, list]:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             _fit_warnings(plan.orders, merged, ill, plan.resolution, stacklevel=2)
+    return coef, groups, list(caught)
+
+
+def _mesh_finish(plan: _MeshPlan, coef: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """(B, named + H) amplitudes then sideband ratios, from the fit's coefficients (NaN rows stay NaN)."""
     amp = _amplitudes(coef, groups)[:, : plan.n_named]
     amp[:, plan.above] = np.nan
     out = np.empty((amp.shape[0], plan.n_named + len(plan.sideband_sets)))
@@ -403,7 +429,14 @@ def _mesh_apply(plan: _MeshPlan, X: np.ndarray) -> tuple[np.ndarray, list]:
             # China Wind Power: sum of sideband amplitudes over the mesh line's.
             centre = amp[:, plan.centre[h]]
             out[:, plan.n_named + h] = np.where(centre > 0, amp[:, idx].sum(axis=-1) / centre, np.nan)
-    return out, list(caught)
+    return out
+
+
+def _mesh_apply(plan: _MeshPlan, X: np.ndarray) -> tuple[np.ndarray, list]:
+    """(B, named + H) amplitudes then sideband ratios, from rffts X of angle windows; and the
+    fit's warnings (merged named lines) to re-raise with the file name."""
+    coef, groups, caught = _mesh_coef(plan, X)
+    return _mesh_finish(plan, coef, groups), caught
 
 
 def _mesh_family(X: np.ndarray, n: int, spr: int, kin: Kinematics, harmonics: int, sidebands: int,
@@ -531,7 +564,15 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     n = x.shape[0]
     if n < 4:
         raise RecordingError(path, f"holds {n} sample(s), fewer than one analysis window")
-    _check_finite(path, names, x, fs)
+    # The table is computed in single precision: the values of our
+    # recordings are float32 already (MCAP stores float32), a sensor's
+    # resolution is coarser still, and half the bytes make the resampling
+    # and the FFTs about twice as fast.  Every sum and moment accumulates in
+    # float64.  The one pass that makes the float32 rows also checks that
+    # every sample is finite.
+    raw, finite = _kernels.rows_float32(x)
+    if not finite:
+        _check_finite(path, names, x, fs)
     tacho = getattr(recording, "tacho", None)
     if tacho is not None and not np.all(np.isfinite(tacho)):
         raise RecordingError(path, "the tachometer has NaN/Inf samples; repair it or drop it")
@@ -648,25 +689,14 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     C = len(names)
     W = n_windows
     starts = np.ascontiguousarray(starts, dtype=np.int64)
-    # The table is computed in single precision: the values of our
-    # recordings are float32 already (MCAP stores float32), a sensor's
-    # resolution is coarser still, and half the bytes make the resampling
-    # and the FFTs about twice as fast.  Every sum and moment accumulates in
-    # float64.
-    raw = np.ascontiguousarray(x.T, dtype=np.float32)
     rows = plan.channels(x, np.float32) if kin is not None and plan.sos is not None else raw
     n_sets = len(kin.planet_hz) if kin is not None else 0
-    # every feature as a (C, W) array, filled chunk by chunk of windows
+    # every feature as a (C, W) array; what the families need is filled chunk
+    # by chunk of windows into (C, W, k) blocks, the features computed from
+    # them once at the end
     results: dict[str, dict[str, np.ndarray]] = {}
-
-    def _put(fam: str, values: dict[str, np.ndarray], cols: np.ndarray) -> None:
-        store = results.get(fam)
-        if store is None:
-            # one (C, W, F) block per family, NaN where a window has no value
-            block = np.full((C, W, len(values)), np.nan)
-            store = results[fam] = {k: block[:, :, i] for i, k in enumerate(values)}
-        for k, v in values.items():
-            store[k][:, cols] = v.reshape(C, -1)
+    ts_all = np.full((C, W, len(_kernels.TIME_STATS)), np.nan)
+    sp_all = np.full((C, W, len(bands) + 12), np.nan)
 
     if kin is not None:
         carrier_max = float(np.max(1.0 / np.diff(rt))) if plan.n_revs else kin.carrier_hz
@@ -683,19 +713,17 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
         mesh_names = list(mesh_plan.names) + [f"mesh{h}.ser" for h in range(1, harmonics + 1)]
         n_above = int(mesh_plan.above.sum())
     per_chunk = max(1, CHUNK_ROWS // C)
+    coef_all = mom_all = groups = None
     for w0 in range(0, W, per_chunk):
         w1 = min(W, w0 + per_chunk)
-        cols = np.arange(w0, w1)
+        nw = w1 - w0
         xt = _kernels.gather_windows(raw, starts[w0:w1], length)  # row c * (w1 - w0) + w
         ts = _kernels.time_stats(xt)
-        _put("time", _from_stats(ts), cols)
-        sp = _spectral_families(xt, fs, bands, ts)
-        _put("bands", {_band_name(lo, hi): sp[_band_name(lo, hi)] for lo, hi in bands}, cols)
-        _put("spectral", {k: sp[k] for k in _SPECTRAL}, cols)
-        _put("envelope", {k: sp[k] for k in _ENVELOPE}, cols)
+        ts_all[:, w0:w1] = ts.reshape(C, nw, -1)
+        sp_all[:, w0:w1] = _spectral_raw(xt, fs, bands, ts).reshape(C, nw, -1)
         if kin is None:
             continue
-        ok = cols[angle_ok[w0:w1]]
+        ok = np.arange(w0, w1)[angle_ok[w0:w1]]
         if ok.size == 0:
             continue
         if np.all(np.diff(angle_start[ok]) == revs):
@@ -706,18 +734,33 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
             for i, w in enumerate(ok):
                 ang[:, i * na:(i + 1) * na] = plan.resample(rows, int(angle_start[w]) * spr, na)
         X = scipy.fft.rfft(ang.reshape(C * ok.size, na), axis=-1)
-        block, caught = _mesh_apply(mesh_plan, X)
+        coef, groups, caught = _mesh_coef(mesh_plan, X)
         for w in caught:
             fit_warnings.setdefault(str(w.message), w)
-        _put("mesh", dict(zip(mesh_names, block.T)), ok)
+        if coef_all is None:
+            coef_all = np.full((C, W, coef.shape[1]), np.nan)
+        sel = slice(ok[0], ok[-1] + 1) if ok.size == ok[-1] - ok[0] + 1 else ok
+        coef_all[:, sel] = coef.reshape(C, ok.size, -1)
         if tsa_orders is not None:
             # The TSA's spectrum is every revs-th bin of the window's: bin m
             # of the average of R revolutions is bin m R of their
             # concatenation, divided by R.
             T = np.ascontiguousarray(X[:, ::revs]) / np.float32(revs)
             tsa_flat = scipy.fft.irfft(T, n=spr, axis=-1)
-            mom = _moments(T, tsa_flat, tsa_orders)
-            _put("tsa_moments", {str(k): mom[:, k] for k in range(mom.shape[1])}, ok)
+            if mom_all is None:
+                mom_all = np.full((C, W, 10), np.nan)
+            mom_all[:, sel] = _moments(T, tsa_flat, tsa_orders).reshape(C, ok.size, 10)
+
+    results["time"] = _from_stats(ts_all.reshape(C * W, -1), (C, W))
+    sp = _spectral_columns(sp_all, length, fs, bands)
+    results["bands"] = {_band_name(lo, hi): sp[_band_name(lo, hi)] for lo, hi in bands}
+    results["spectral"] = {k: sp[k] for k in _SPECTRAL}
+    results["envelope"] = {k: sp[k] for k in _ENVELOPE}
+    if coef_all is not None:
+        mesh_block = _mesh_finish(mesh_plan, coef_all.reshape(C * W, -1), groups).reshape(C, W, -1)
+        results["mesh"] = {k: mesh_block[:, :, i] for i, k in enumerate(mesh_names)}
+    if mom_all is not None:
+        results["tsa_moments"] = mom_all
 
     if kin is not None:
         if not angle_ok.any():
@@ -737,8 +780,7 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
                                   f"an integer: the TSA over the carrier revolution holds order "
                                   f"{round(kin.mesh_order)} instead, and FM0..ER describe a smeared mesh",
                                   UserWarning, stacklevel=3)
-                m = results.pop("tsa_moments")
-                mom = np.stack([m[str(k)] for k in range(10)], axis=-1)  # (C, W, 10), NaN where no window
+                mom = results.pop("tsa_moments")  # (C, W, 10), NaN where no window
                 r2 = mom[..., 6]
                 # NA4's baseline: the residual variance averaged over this file's windows so far
                 # (windows without a TSA left out of the average)

@@ -543,6 +543,33 @@ def line_dft(X, n, starts, weights):
     return out
 
 
+@njit(cache=True, fastmath={"reassoc"})
+def rows_float32(x):
+    """The columns of ``x`` (n, C) float64 as rows (C, n) of float32, and whether every value is finite.
+
+    One pass over the recording for what ``np.ascontiguousarray(x.T,
+    dtype=np.float32)`` and ``np.isfinite(x).all()`` take two for (in
+    blocks of samples, so that the reads run along ``x``'s rows and the
+    writes along the output's).  The check sums ``v * 0`` (NaN for a NaN or
+    infinite v); it may say False for finite values whose sum overflows,
+    never True for a non-finite one: the caller then looks for them.
+    """
+    n, c = x.shape
+    out = np.empty((c, n), dtype=np.float32)
+    bad = 0.0
+    bs = 512
+    for i0 in range(0, n, bs):
+        i1 = min(n, i0 + bs)
+        blk = x[i0:i1]
+        for j in range(c):
+            o = out[j, i0:i1]
+            for i in range(i1 - i0):
+                v = blk[i, j]
+                o[i] = v
+                bad += v * 0.0
+    return out, bad == 0.0
+
+
 @njit(cache=True)
 def gather_windows(x, starts, length):
     """Rows ``x[c, starts[w] : starts[w] + length]`` as a (C * W, length) batch.
@@ -555,9 +582,7 @@ def gather_windows(x, starts, length):
     out = np.empty((nc * nw, length), dtype=x.dtype)
     for c in range(nc):
         for w in range(nw):
-            s0 = starts[w]
-            for i in range(length):
-                out[c * nw + w, i] = x[c, s0 + i]
+            out[c * nw + w] = x[c, starts[w]:starts[w] + length]
     return out
 
 

@@ -247,6 +247,21 @@ def test_gather_windows_matches_indexing():
     np.testing.assert_array_equal(got, want)
 
 
+@pytest.mark.parametrize("n", [1, 511, 512, 1500])
+def test_rows_float32_matches_numpy_and_finds_non_finite_samples(n):
+    x = RNG.standard_normal((n, 3)) * 1e3
+    rows, finite = _kernels.rows_float32(x)
+    np.testing.assert_array_equal(rows, np.ascontiguousarray(x.T, dtype=np.float32))
+    assert finite
+    for bad in (np.nan, np.inf, -np.inf):
+        y = x.copy()
+        y[n // 2, 1] = bad
+        assert not _kernels.rows_float32(y)[1]
+    # a column view (not contiguous) reads the same
+    wide = RNG.standard_normal((n, 5))
+    np.testing.assert_array_equal(_kernels.rows_float32(wide[:, 1:4])[0], wide[:, 1:4].T.astype(np.float32))
+
+
 @pytest.mark.parametrize("n", [1000, 1001])
 def test_hann_power_stats_matches_windowed_fft(n):
     fs = 5000.0
