@@ -543,6 +543,79 @@ def line_dft(X, n, starts, weights):
     return out
 
 
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def hann_line_fit(X, n, starts, wr, wi, idx, ptr, inv, inv_ptr):
+    """Hann-weighted least-squares line fit from rffts: :func:`line_dft` and the block solves in one pass.
+
+    ``X`` (B, 2m): rffts (B, m) of rows of length ``n`` viewed as real
+    numbers (see :func:`_hann_power_row`).  ``starts``, ``wr + i wi``
+    (L, T): the kernels of :func:`line_dft` (line 0 the constant).  The
+    right-hand side of the normal equations is ``[Re d_0, Re d_1, -Im d_1,
+    Re d_2, ...]`` of the DTFTs d; block b solves columns ``idx[ptr[b]:ptr[b
+    + 1]]`` with its inverse Gram matrix, stored row-major from
+    ``inv[inv_ptr[b]]``.  Returns the coefficients (B, 2L - 1) float64: the
+    constant, then (a, b) per line, as ``_spectral._hann_fit_rfft`` gives
+    them.  Sums in float64; ``fastmath`` only reorders them.
+    """
+    b = X.shape[0]
+    m = X.shape[1] // 2
+    nl, nt = wr.shape
+    half = n // 2
+    size = 2 * nl - 1
+    out = np.empty((b, size))
+    rhs = np.empty(size)
+    sub = np.empty(size)
+    for r in range(b):
+        xr = X[r]
+        for l in range(nl):
+            k0 = starts[l] % n
+            ar = 0.0
+            ai = 0.0
+            wrl = wr[l]
+            wil = wi[l]
+            if k0 + nt - 1 <= half and k0 + nt - 1 < m:
+                # the whole kernel inside 0..n/2: no folding; a slice from
+                # offset 0 (no wraparound checks) that the compiler vectorises
+                seg = xr[2 * k0:2 * (k0 + nt)]
+                for t in range(nt):
+                    vr = np.float64(seg[2 * t])
+                    vi = np.float64(seg[2 * t + 1])
+                    ar += vr * wrl[t] - vi * wil[t]
+                    ai += vr * wil[t] + vi * wrl[t]
+            else:
+                k = k0
+                for t in range(nt):
+                    if k > half:
+                        vr = np.float64(xr[2 * (n - k)])
+                        vi = -np.float64(xr[2 * (n - k) + 1])
+                    else:
+                        vr = np.float64(xr[2 * k])
+                        vi = np.float64(xr[2 * k + 1])
+                    ar += vr * wrl[t] - vi * wil[t]
+                    ai += vr * wil[t] + vi * wrl[t]
+                    k += 1
+                    if k == n:
+                        k = 0
+            if l == 0:
+                rhs[0] = ar
+            else:
+                rhs[2 * l - 1] = ar
+                rhs[2 * l] = -ai
+        for blk in range(ptr.shape[0] - 1):
+            i0 = ptr[blk]
+            nb = ptr[blk + 1] - i0
+            for i in range(nb):
+                sub[i] = rhs[idx[i0 + i]]
+            g = inv[inv_ptr[blk]:inv_ptr[blk] + nb * nb]
+            for j in range(nb):
+                row = g[j * nb:(j + 1) * nb]
+                acc = 0.0
+                for i in range(nb):
+                    acc += row[i] * sub[i]
+                out[r, idx[i0 + j]] = acc
+    return out
+
+
 @njit(cache=True, fastmath={"reassoc"})
 def rows_float32(x):
     """The columns of ``x`` (n, C) float64 as rows (C, n) of float32, and whether every value is finite.

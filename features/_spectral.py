@@ -318,25 +318,36 @@ def _line_solver(n: int, cycles: tuple[float, ...], window: str):
     return S, groups, merged, ill
 
 
+@functools.lru_cache(maxsize=8)
+def _hann_line_packed(n: int, cycles: tuple[float, ...]):
+    """:func:`_hann_line_solver`'s kernels and blocks packed as flat arrays for ``_kernels.hann_line_fit``."""
+    starts, weights, blocks, groups, merged, ill = _hann_line_solver(n, cycles)
+    idx = np.concatenate([i for i, _ in blocks]).astype(np.int64)
+    ptr = np.cumsum([0] + [i.size for i, _ in blocks]).astype(np.int64)
+    inv = np.concatenate([np.ascontiguousarray(g).ravel() for _, g in blocks])
+    inv_ptr = np.cumsum([0] + [g.size for _, g in blocks]).astype(np.int64)
+    packed = (starts, np.ascontiguousarray(weights.real), np.ascontiguousarray(weights.imag), idx, ptr, inv, inv_ptr)
+    for arr in packed:
+        arr.setflags(write=False)
+    return packed, groups, merged, ill
+
+
 def _hann_fit_rfft(X: np.ndarray, n: int, cycles: tuple[float, ...]):
     """Hann-weighted line fit from rffts ``X`` (B, n // 2 + 1) of rows of length n.
 
     Returns (coef (B, 1 + 2G): constant, then a, b per group; groups;
-    merged; ill), as :func:`_hann_line_solver` describes.
+    merged; ill), as :func:`_hann_line_solver` describes.  One kernel
+    (``_kernels.hann_line_fit``) evaluates the windowed DTFTs from the FFT
+    and solves the blocks of the normal equations (not BLAS: a multithreaded
+    BLAS spends far more waking its threads than these small products take,
+    17 ms against 0.5 ms).
     """
-    starts, weights, blocks, groups, merged, ill = _hann_line_solver(n, cycles)
-    dft = _kernels.line_dft(X, n, starts, weights)
-    size = 2 * dft.shape[1] - 1
-    rhs = np.empty((X.shape[0], size))
-    rhs[:, 0] = dft[:, 0].real
-    rhs[:, 1::2] = dft[:, 1:].real
-    rhs[:, 2::2] = -dft[:, 1:].imag
-    coef = np.empty_like(rhs)
-    for idx, inv in blocks:
-        # einsum, not BLAS: a multithreaded BLAS spends far more waking its
-        # threads than these small products take (17 ms against 0.5 ms)
-        coef[:, idx] = np.einsum("bi,ji->bj", rhs[:, idx], inv)
-    return coef, groups, merged, ill
+    packed, groups, merged, ill = _hann_line_packed(n, cycles)
+    X = np.ascontiguousarray(X)
+    if X.dtype not in (np.complex64, np.complex128):
+        X = X.astype(np.complex128)
+    Xf = X.view(np.float32 if X.dtype == np.complex64 else np.float64)
+    return _kernels.hann_line_fit(Xf, n, *packed), groups, merged, ill
 
 
 def _fit_warnings(freqs, merged, ill: bool, resolution: float, *, stacklevel: int) -> None:

@@ -239,6 +239,30 @@ def test_hann_line_fit_equals_the_dense_least_squares():
     np.testing.assert_allclose(fast, dense, rtol=1e-6, atol=1e-9)
 
 
+@pytest.mark.parametrize("dtype", [np.complex128, np.complex64])
+def test_hann_line_fit_matches_line_dft_and_the_block_solves(dtype):
+    # the fused kernel against its two steps done by line_dft and numpy: the
+    # right-hand side [Re d0, Re d1, -Im d1, ...] and each block's inverse Gram matrix
+    n = 3000
+    y = RNG.standard_normal((3, n)) + np.cos(2 * np.pi * 301.37 * np.arange(n) / n)
+    # near DC (folded kernel), clusters solved as blocks, one near Nyquist (folded)
+    cycles = tuple(np.array([2.3, 301.37, 304.4, 298.1, 700.2, 703.9, 1499.1]) / n)
+    X = np.fft.rfft(y, axis=-1).astype(dtype)
+    starts, weights, blocks, groups, _, _ = _spectral._hann_line_solver(n, cycles)
+    dft = _kernels.line_dft(X, n, starts, weights)
+    rhs = np.empty((3, 2 * dft.shape[1] - 1))
+    rhs[:, 0] = dft[:, 0].real
+    rhs[:, 1::2] = dft[:, 1:].real
+    rhs[:, 2::2] = -dft[:, 1:].imag
+    want = np.empty_like(rhs)
+    for idx, inv in blocks:
+        want[:, idx] = rhs[:, idx] @ inv.T
+    packed, *_ = _spectral._hann_line_packed(n, cycles)
+    Xf = X.view(np.float64 if dtype == np.complex128 else np.float32)
+    got = _kernels.hann_line_fit(Xf, n, *packed)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12 * np.abs(want).max())
+
+
 def test_gather_windows_matches_indexing():
     x = RNG.standard_normal((3, 100))
     starts = np.array([0, 17, 60], dtype=np.int64)
