@@ -745,8 +745,9 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
             # The TSA's spectrum is every revs-th bin of the window's: bin m
             # of the average of R revolutions is bin m R of their
             # concatenation, divided by R.
-            T = np.ascontiguousarray(X[:, ::revs]) / np.float32(revs)
-            tsa_flat = scipy.fft.irfft(T, n=spr, axis=-1)
+            # The TSA itself: the mean of the revolutions (no inverse FFT).
+            T = X[:, ::revs] * np.float32(1.0 / revs)
+            tsa_flat = _kernels.revolution_mean(ang.reshape(C * ok.size, na), revs)
             if mom_all is None:
                 mom_all = np.full((C, W, 10), np.nan)
             mom_all[:, sel] = _moments(T, tsa_flat, tsa_orders).reshape(C, ok.size, 10)

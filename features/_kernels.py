@@ -442,6 +442,29 @@ def resample_upsampled(rows, coef, step, j0, count, fs, c):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def revolution_mean(x, revs):
+    """Time-synchronous average of each row: ``x`` (B, revs * N) -> (B, N) float64.
+
+    Row r's sample j is the mean of ``x[r, k N + j]`` over the revs
+    revolutions k, summed in float64 (the float32 tracked signal's TSA
+    without the inverse FFT of every revs-th bin).
+    """
+    b, m = x.shape
+    n = m // revs
+    out = np.zeros((b, n))
+    scale = 1.0 / revs
+    for r in range(b):
+        o = out[r]
+        for k in range(revs):
+            seg = x[r, k * n:(k + 1) * n]
+            for j in range(n):
+                o[j] += np.float64(seg[j])
+        for j in range(n):
+            o[j] *= scale
+    return out
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def ci_moments(tsa, regular, mesh):
     """Per row of the TSA: what the condition indicators need, in one pass.
 

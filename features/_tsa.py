@@ -24,6 +24,7 @@ carrier revolution only holds integer orders.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -108,17 +109,29 @@ def _mesh_orders(n: int, mesh_order: float, max_order: float | None) -> np.ndarr
     return np.asarray(orders)
 
 
+@functools.lru_cache(maxsize=16)
+def _part_bins(m: int, orders: tuple[int, ...]) -> np.ndarray:
+    """(2, m) bool: the bins of the regular signal (DC, mesh orders and their +-1) and of the mesh part."""
+    o = np.asarray(orders, dtype=np.int64)
+    bins = np.zeros((2, m), dtype=bool)
+    bins[:, 0] = True
+    bins[:, o] = True
+    bins[0, o - 1] = True
+    bins[0, o + 1] = True
+    bins.setflags(write=False)
+    return bins
+
+
 def _parts_from_spectrum(spec: np.ndarray, n: int, orders: np.ndarray):
-    """(regular, mesh part) of TSAs from their rfft ``spec`` (..., n // 2 + 1)."""
-    reg_bins = np.zeros(spec.shape[-1], dtype=bool)
-    reg_bins[0] = True
-    reg_bins[orders] = True
-    mesh_bins = reg_bins.copy()
-    reg_bins[orders - 1] = True
-    reg_bins[orders + 1] = True
-    # scipy.fft keeps the spectrum's precision (complex64 -> float32)
-    regular = scipy.fft.irfft(np.where(reg_bins, spec, 0), n=n, axis=-1)
-    mesh = scipy.fft.irfft(np.where(mesh_bins, spec, 0), n=n, axis=-1)
+    """(regular, mesh part) of TSAs from their rfft ``spec`` (..., n // 2 + 1).
+
+    Both from one inverse FFT of the two masked spectra stacked; scipy.fft
+    keeps the spectrum's precision (complex64 -> float32).
+    """
+    bins = _part_bins(spec.shape[-1], tuple(int(o) for o in orders))
+    parts = np.zeros((2,) + spec.shape, dtype=spec.dtype if np.iscomplexobj(spec) else np.complex128)
+    np.copyto(parts, spec, where=bins.reshape((2,) + (1,) * (spec.ndim - 1) + (spec.shape[-1],)))
+    regular, mesh = scipy.fft.irfft(parts, n=n, axis=-1, overwrite_x=True)
     return regular, mesh
 
 

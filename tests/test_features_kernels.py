@@ -204,6 +204,17 @@ def test_spline_times_matches_scipy():
     np.testing.assert_allclose(got, spline((3 + np.arange(994)) * step), rtol=0, atol=1e-13)
 
 
+@pytest.mark.parametrize("revs", [1, 4])
+def test_revolution_mean_matches_numpy(revs):
+    x = RNG.standard_normal((3, revs * 50))
+    want = x.reshape(3, revs, 50).mean(axis=1)
+    np.testing.assert_allclose(_kernels.revolution_mean(x, revs), want, rtol=1e-13, atol=1e-15)
+    got32 = _kernels.revolution_mean(x.astype(np.float32), revs)
+    assert got32.dtype == np.float64  # float32 samples, summed in float64
+    np.testing.assert_allclose(got32, x.astype(np.float32).astype(np.float64).reshape(3, revs, 50).mean(axis=1),
+                               rtol=1e-13, atol=1e-15)
+
+
 def test_ci_moments_matches_twin():
     tsa = RNG.standard_normal((3, 256))
     regular = 0.5 * RNG.standard_normal((3, 256))
