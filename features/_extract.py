@@ -574,8 +574,19 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     if not finite:
         _check_finite(path, names, x, fs)
     tacho = getattr(recording, "tacho", None)
-    if tacho is not None and not np.all(np.isfinite(tacho)):
-        raise RecordingError(path, "the tachometer has NaN/Inf samples; repair it or drop it")
+    tacho_range = None
+    if tacho is not None:
+        t_arr = np.asarray(tacho)
+        if t_arr.dtype.kind in "fiub" and t_arr.size:
+            # one pass over the (long) tachometer for its finiteness and the
+            # extremes that set its threshold
+            tacho = np.ascontiguousarray(t_arr, dtype=np.float64).ravel()
+            lo, hi, finite = _kernels.min_max_finite(tacho)
+            tacho_range = (float(lo), float(hi))
+        else:
+            finite = bool(np.all(np.isfinite(tacho)))
+        if not finite:
+            raise RecordingError(path, "the tachometer has NaN/Inf samples; repair it or drop it")
 
     all_labels = dict(recording.labels or {})
     if labels:
@@ -640,7 +651,7 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
                 plan, _ = _plan_angle(x, sample_rate=fs, kinematics=kin, tacho=tacho,
                                       tacho_rate=getattr(recording, "tacho_rate", None),
                                       samples_per_rev=samples_per_rev, tacho_smoothing=9, threshold=None,
-                                      oversample=2, stacklevel=2)
+                                      oversample=2, stacklevel=2, tacho_range=tacho_range)
             except RecordingError as exc:
                 raise RecordingError(path, exc.problem) from None
         for w in caught:

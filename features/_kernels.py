@@ -284,21 +284,88 @@ def rising_edges(tacho, threshold):
     interpolation between them; a square pulse therefore gets its edge at the
     midpoint, within half a sample of the truth (the smoothing of the edge
     times in ``_tracking.py`` deals with that).  Returns (k,) float64.
+    Crossings are rare: the count goes block by block in a loop without
+    branches (vectorised), and only blocks that hold one are searched.
     """
     n = tacho.shape[0]
-    count = 0
-    for i in range(1, n):
-        if tacho[i - 1] < threshold <= tacho[i]:
-            count += 1
-    out = np.empty(count)
+    if n < 2:
+        return np.empty(0)
+    a = tacho[0:n - 1]
+    b = tacho[1:n]
+    m = n - 1
+    bs = 64  # short blocks: a pulse train every ~1000 samples leaves most of them empty
+    nblk = (m + bs - 1) // bs
+    counts = np.zeros(nblk, dtype=np.int64)
+    total = 0
+    for blk in range(nblk):
+        i0 = blk * bs
+        i1 = min(m, i0 + bs)
+        sa = a[i0:i1]
+        sb = b[i0:i1]
+        c = 0
+        for i in range(i1 - i0):
+            c += (sa[i] < threshold) & (threshold <= sb[i])
+        counts[blk] = c
+        total += c
+    out = np.empty(total)
     k = 0
-    for i in range(1, n):
-        a = tacho[i - 1]
-        b = tacho[i]
-        if a < threshold <= b:
-            out[k] = (i - 1) + (threshold - a) / (b - a)
-            k += 1
+    for blk in range(nblk):
+        if counts[blk] == 0:
+            continue
+        for i in range(blk * bs, min(m, blk * bs + bs)):
+            lo = a[i]
+            hi = b[i]
+            if lo < threshold <= hi:
+                out[k] = i + (threshold - lo) / (hi - lo)
+                k += 1
     return out
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
+def min_max_finite(x):
+    """(min, max, all finite) of a 1-D float64 array (>= 1 element) in one vectorised pass.
+
+    A long signal is read from memory once (a tachometer of a 30 s file is
+    6 MB: each pass costs 0.2 ms).  When a value is not finite the extremes
+    are those of the finite values only (NaN never compares); callers that
+    need numpy's NaN semantics then ask numpy.
+    """
+    n = x.shape[0]
+    lo = x[0]
+    hi = x[0]
+    bad = 0.0
+    if n >= 2 * _LANES:
+        lo_s = np.empty(_LANES)
+        hi_s = np.empty(_LANES)
+        nl = n - n % _LANES
+        for j in range(_LANES):
+            lo_s[j] = x[j]
+            hi_s[j] = x[j]
+        for i in range(0, nl, _LANES):
+            blk = x[i:i + _LANES]
+            for j in range(_LANES):
+                v = blk[j]
+                bad += v * 0.0
+                if v < lo_s[j]:
+                    lo_s[j] = v
+                if v > hi_s[j]:
+                    hi_s[j] = v
+        for j in range(_LANES):
+            if lo_s[j] < lo:
+                lo = lo_s[j]
+            if hi_s[j] > hi:
+                hi = hi_s[j]
+        start = nl
+    else:
+        start = 0
+    for i in range(start, n):
+        v = x[i]
+        bad += v * 0.0
+        if v < lo:
+            lo = v
+        if v > hi:
+            hi = v
+    return lo, hi, bad == 0.0
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")

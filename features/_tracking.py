@@ -163,9 +163,21 @@ def window_signal(x, *, sample_rate: float, length: float, hop: float | None = N
     return np.ascontiguousarray(view), starts / fs
 
 
-def _edge_times(tacho: np.ndarray, tacho_rate: float, threshold: float | None) -> np.ndarray | None:
-    """Rising-edge times (s), debounced; None if the tachometer shows no pulses."""
-    lo, hi = float(np.min(tacho)), float(np.max(tacho))
+def _edge_times(tacho: np.ndarray, tacho_rate: float, threshold: float | None,
+                tacho_range: tuple[float, float] | None = None) -> np.ndarray | None:
+    """Rising-edge times (s), debounced; None if the tachometer shows no pulses.
+
+    ``tacho_range``: its (min, max), if the caller has them already.
+    """
+    if tacho_range is not None:
+        lo, hi = tacho_range
+    elif tacho.size:
+        lo, hi, finite = _kernels.min_max_finite(tacho)  # one pass instead of numpy's two
+        if not finite:
+            lo, hi = float(np.min(tacho)), float(np.max(tacho))  # numpy's NaN semantics
+    else:
+        lo, hi = float(np.min(tacho)), float(np.max(tacho))  # numpy's error for an empty one
+    lo, hi = float(lo), float(hi)
     if not hi > lo:
         return None
     thr = 0.5 * (lo + hi) if threshold is None else float(threshold)
@@ -332,11 +344,12 @@ class _AnglePlan:
 
 
 def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_per_rev, tacho_smoothing,
-                threshold, oversample, stacklevel: int):
+                threshold, oversample, stacklevel: int, tacho_range=None):
     """Validate, find the tachometer's edges, fit the spline: all of order tracking but the resampling.
 
     Returns the plan and the signal as an (n, C) float64 array.  Warnings go
-    to ``stacklevel``.
+    to ``stacklevel``.  ``tacho_range``: the tachometer's (min, max), if
+    the caller has them.
     """
     if not isinstance(kinematics, Kinematics):
         raise ConfigError("kinematics", type(kinematics).__name__, "a planetvib.features.Kinematics")
@@ -371,7 +384,8 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
                           f"{kinematics.carrier_hz:g} Hz instead (give --speed or a preset to use the tachometer)",
                           UserWarning, stacklevel=stacklevel)
         else:
-            edges = _edge_times(np.asarray(tacho, dtype=np.float64).ravel(), float(tacho_rate), threshold)
+            edges = _edge_times(np.asarray(tacho, dtype=np.float64).ravel(), float(tacho_rate), threshold,
+                                tacho_range)
             if edges is None or edges.size < 3:
                 found = "no pulses" if edges is None else f"{edges.size} pulse(s)"
                 warnings.warn(f"the tachometer shows {found} (3 needed): order tracking uses the nominal "

@@ -151,6 +151,22 @@ def test_rising_edges_matches_twin():
     tacho = np.where(np.mod(t * 0.0123 + 0.31, 1.0) < 0.05, 5.0, 0.0) + 0.01 * RNG.standard_normal(t.size)
     np.testing.assert_allclose(_kernels.rising_edges(tacho, 2.5), naive_rising_edges(tacho, 2.5), rtol=0, atol=1e-12)
     assert _kernels.rising_edges(np.zeros(10), 2.5).size == 0
+    # long and sparse (most 64-sample blocks empty, edges on block boundaries), and the shortest inputs
+    t = np.arange(20000)
+    tacho = np.where(np.mod(t, 640) < 30, 5.0, 0.0) + 0.01 * RNG.standard_normal(t.size)
+    np.testing.assert_allclose(_kernels.rising_edges(tacho, 2.5), naive_rising_edges(tacho, 2.5), rtol=0, atol=1e-12)
+    assert _kernels.rising_edges(np.array([5.0]), 2.5).size == 0
+    assert _kernels.rising_edges(np.array([0.0, 5.0]), 2.5).tolist() == [0.5]
+
+
+@pytest.mark.parametrize("n", [1, 2, 63, 64, 65, 1000])
+def test_min_max_finite_matches_numpy(n):
+    x = RNG.standard_normal(n)
+    assert _kernels.min_max_finite(x) == (x.min(), x.max(), True)
+    for bad in (np.nan, np.inf, -np.inf):
+        y = x.copy()
+        y[n // 2] = bad
+        assert not _kernels.min_max_finite(y)[2]
 
 
 @pytest.mark.parametrize("n", [3, 12, 13, 200])
