@@ -120,6 +120,29 @@ def _row_argmax(a, k0, best, idx):
     return kb
 
 
+#: below this (and above the smallest normal float32), a float64 square root
+#: may go through float32: see :func:`_sqrt_refined`
+_SQRT_FAST_MAX = 1e36
+
+
+@njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy", inline="always")
+def _sqrt_refined(a):
+    """sqrt(a) to ~2e-14 relative for 0 <= a < 3.4e38 (float32's range; NaN above), a float64.
+
+    The float32 square root (16 lanes to the vector unit's 8 of float64, and
+    a fraction of its latency) refined by one Newton step in float64, ``s +
+    (a - s^2) / (2 s)`` with the reciprocal from float32: the float32 root's
+    relative error e (<= 1.2e-7) becomes e^2 / 2 plus e times the
+    reciprocal's error, both below 2e-14.  Only for a loop of square roots
+    that would otherwise be bound by the float64 ones (time statistics,
+    envelope): 0.12 -> 0.04 ms per 12 rows of 11664 samples.  a below the
+    smallest normal float32 (1e-38) gives 0 (its root is below 1e-19).
+    """
+    s = np.float64(math.sqrt(np.float32(a)))
+    r = np.float64(np.float32(0.5) / np.float32(s)) if s > 0.0 else 0.0
+    return s + (a - s * s) * r
+
+
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def time_stats(x):
     """Per-row statistics of ``x`` (shape (B, n), n >= 1), columns as :data:`TIME_STATS`.
@@ -143,15 +166,23 @@ def time_stats(x):
         s = 0.0
         sa = 0.0
         ss = 0.0
-        for i in range(n):
-            v = np.float64(xr[i])
-            s += v
-            a = abs(v)
-            sa += a
-            ss += math.sqrt(a)
         lo_, hi_ = _row_min_max(xr, lo_s, hi_s)
         lo = np.float64(lo_)
         hi = np.float64(hi_)
+        if max(abs(lo), abs(hi)) < _SQRT_FAST_MAX:
+            for i in range(n):
+                v = np.float64(xr[i])
+                s += v
+                a = abs(v)
+                sa += a
+                ss += _sqrt_refined(a)
+        else:
+            for i in range(n):
+                v = np.float64(xr[i])
+                s += v
+                a = abs(v)
+                sa += a
+                ss += math.sqrt(a)
         mean = s / n
         m2 = 0.0
         m3 = 0.0
@@ -880,9 +911,18 @@ def envelope_stats(x, h, mean, amax):
         for i in range(n):
             d = np.float64(xr[i]) - mx
             hv = np.float64(hr[i])
-            e = math.sqrt(d * d + hv * hv)
+            e = _sqrt_refined(d * d + hv * hv)
             er[i] = e
             s += e
+        if not (abs(s) < np.inf):  # NaN or infinite (math.isfinite is folded away here)
+            # an envelope beyond float32's range (1.8e19): the exact roots
+            s = 0.0
+            for i in range(n):
+                d = np.float64(xr[i]) - mx
+                hv = np.float64(hr[i])
+                e = math.sqrt(d * d + hv * hv)
+                er[i] = e
+                s += e
         peak = np.float64(_row_min_max(er, lo_s, hi_s)[1])
         me = s / n
         m2 = 0.0

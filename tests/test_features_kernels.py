@@ -110,6 +110,29 @@ def test_time_stats_matches_twin(n):
                                atol=1e-12)
 
 
+def test_sqrt_refined_matches_numpy():
+    a = np.concatenate([[0.0, 1e-45, 1e-38, 1.17549435e-38, 0.25, 1.0, 2.0, 3e38],
+                        10.0 ** RNG.uniform(-37, 38, 20000), RNG.random(20000)])
+    got = np.array([_kernels._sqrt_refined(v) for v in a])
+    want = np.sqrt(a)
+    big = a >= 1.2e-38  # below float32's normal range the root is < 1.1e-19, given as 0 or close to it
+    np.testing.assert_allclose(got[big], want[big], rtol=3e-14, atol=0)
+    assert np.all(np.abs(got[~big] - want[~big]) <= 1.2e-19)
+
+
+def test_time_stats_and_envelope_of_huge_values_take_exact_roots():
+    # beyond float32's range of squares the kernels fall back to float64 square roots
+    x = RNG.standard_normal((2, 500))
+    for scale in (1e37, 1e30):
+        xs = x * scale
+        np.testing.assert_allclose(_kernels.time_stats(xs), naive_time_stats(xs), rtol=1e-10)
+        X = np.fft.rfft(xs, axis=-1) * -1j
+        X[:, 0] = 0.0
+        env, st = _kernels.envelope_stats(xs, np.fft.irfft(X, n=500, axis=-1), xs.mean(1), np.abs(xs).max(1))
+        want = np.abs(scipy.signal.hilbert(xs - xs.mean(axis=1, keepdims=True), axis=-1))
+        np.testing.assert_allclose(st[:, 0], want.mean(1), rtol=1e-9)
+
+
 @pytest.mark.parametrize("n", [1, 5, 63, 64, 65, 1000, 1031])
 def test_row_min_max_and_argmax_match_numpy(n):
     lo, hi = np.empty(_kernels._LANES), np.empty(_kernels._LANES)
