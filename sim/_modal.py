@@ -129,14 +129,22 @@ def static_equilibrium(system: System, *, input_speed: float = 0.0, load_torque:
         # Hessian singular (a carrier turning freely until its pins touch the
         # planets): regularise with a small multiple of the nominal linear
         # stiffness (Levenberg-Marquardt) and let the line search take the step.
+        # A Hessian can also pass the Cholesky test and still be singular to
+        # working precision (condition ~1e19, seen at 122.3 rad/s, 344 N m):
+        # then the solve fails or is not finite, and mu grows the same way.
         mu = 0.0
         while True:
             try:
                 np.linalg.cholesky(h + mu * d_reg)
-                break
+                d = -np.linalg.solve(h + mu * d_reg, g)
+                if np.all(np.isfinite(d)):
+                    break
             except np.linalg.LinAlgError:
-                mu = 1e-9 if mu == 0.0 else mu * 10.0
-        d = -np.linalg.solve(h + mu * d_reg, g)
+                pass
+            if mu > 1e6:
+                raise ConfigError("members", system.name, "a static equilibrium under the load",
+                                  "the stiffness stays singular however it is regularised")
+            mu = 1e-9 if mu == 0.0 else mu * 10.0
         e0 = energy(q)
         slope = float(g @ d)
         step = 1.0

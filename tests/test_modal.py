@@ -348,6 +348,17 @@ def test_static_equilibrium_converges_at_any_load():
     assert Counter(modes(s, load_torque=100.0).kinds)["translational"] == 20
 
 
+def test_static_equilibrium_when_the_hessian_is_singular_to_working_precision():
+    """A load and speed a dataset drew (generate --base-seed 1, seed 27): the Newton Hessian passed the
+    Cholesky test but its solve failed (condition ~1e19).  The step is regularised instead, and the
+    deflection is continuous in the load."""
+    s = load_preset("paper_compound")
+    q = static_equilibrium(s, load_torque=343.8904234868617, input_speed=122.32364531931863)
+    near = static_equilibrium(s, load_torque=344.0, input_speed=122.32364531931863)
+    assert np.all(np.isfinite(q))
+    np.testing.assert_allclose(q, near, rtol=0, atol=2e-3 * np.abs(near).max())
+
+
 def test_modal_result_serialises():
     r = modes(load_preset("lin_parker_1999", planets=3))
     d = r.to_dict()
