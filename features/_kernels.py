@@ -529,12 +529,28 @@ def resample_upsampled(rows, coef, step, j0, count, fs, c):
     pp = np.empty(_CUBIC_BLOCK)
     first = np.empty(_CUBIC_BLOCK, dtype=np.uint64)
     w = np.empty((4, _CUBIC_BLOCK))
+    nseg = coef.shape[1]
     for b0 in range(0, count, _CUBIC_BLOCK):
         nb = min(_CUBIC_BLOCK, count - b0)
-        for j in range(nb):
-            p = _spline_at(coef, (j0 + b0 + j) * step) * (2.0 * fs)
-            p -= 2.0 * i0
-            pp[j] = min(max(p, 0.0), top)
+        s0 = min(int((j0 + b0) * step), nseg - 1)
+        if min(int((j0 + b0 + nb - 1) * step), nseg - 1) == s0:
+            # the whole block on one piece of the spline (most blocks): its
+            # coefficients as scalars, the loop without gathers; the same
+            # arithmetic as _spline_at
+            c0 = coef[0, s0]
+            c1 = coef[1, s0]
+            c2 = coef[2, s0]
+            c3 = coef[3, s0]
+            for j in range(nb):
+                d = (j0 + b0 + j) * step - s0
+                p = (((c0 * d + c1) * d + c2) * d + c3) * (2.0 * fs)
+                p -= 2.0 * i0
+                pp[j] = min(max(p, 0.0), top)
+        else:
+            for j in range(nb):
+                p = _spline_at(coef, (j0 + b0 + j) * step) * (2.0 * fs)
+                p -= 2.0 * i0
+                pp[j] = min(max(p, 0.0), top)
         _cubic_block(up, pp[:nb], out, b0, first, w)
     return out
 
@@ -574,16 +590,17 @@ def ci_moments(tsa, regular, mesh):
     """
     b, n = tsa.shape
     out = np.zeros((b, 10))
+    lo_s = np.empty(_LANES, dtype=tsa.dtype)
+    hi_s = np.empty(_LANES, dtype=tsa.dtype)
     for r in range(b):
-        lo = tsa[r, 0]
-        hi = tsa[r, 0]
+        lo_, hi_ = _row_min_max(tsa[r], lo_s, hi_s)  # in lanes: a running min/max does not vectorise
+        lo = np.float64(lo_)
+        hi = np.float64(hi_)
         sd = 0.0
         sr = 0.0
         sg = 0.0
         for i in range(n):
-            v = tsa[r, i]
-            lo = min(lo, v)
-            hi = max(hi, v)
+            v = np.float64(tsa[r, i])
             sd += v - regular[r, i]
             sr += v - mesh[r, i]
             sg += regular[r, i]
