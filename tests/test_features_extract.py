@@ -172,6 +172,59 @@ def test_gaussian_channel_through_the_chain(table):
     assert np.all(np.abs(table[f"{c}.sk_mean"]) < 0.2)
 
 
+def test_the_single_precision_table_matches_the_double_precision_functions():
+    """FEATURES.md, "Precision": the table works on float32 copies of the samples with float64 sums;
+    the public functions work in float64.  On the same (float32-rounded) windows they agree to
+    single precision: the FFT-based families to ~1e-6, the time statistics to rounding of sums."""
+    from planetvib.features import (band_powers, condition_indicators, envelope, line_amplitude, order_track,
+                                    spectral_kurtosis, spectral_shape, spectrum, time_features, tsa)
+    from planetvib.features._extract import DEFAULT_BANDS_HZ, _mesh_plan
+
+    rec = _recording(3.0, noise=0.3)
+    df = extract_features(rec)
+    n = df.attrs["windows"]["time_samples"]
+    starts = np.ceil(df["t_start_s"].to_numpy() * FS - 1e-9).astype(int)
+    x32 = np.asarray(rec.samples, dtype=np.float32).astype(np.float64)
+    kin = Kinematics.from_labels(LABELS)
+    tracked = order_track(x32, sample_rate=FS, kinematics=kin, tacho=rec.tacho, tacho_rate=FS)
+    spr = tracked.samples_per_rev
+    revs = df.attrs["windows"]["window_revs"]
+    for c, ch in enumerate(CH):
+        w = np.stack([x32[s:s + n, c] for s in starts])
+        d = w - w.mean(axis=1, keepdims=True)
+        tf = time_features(w)
+        for k in ("mean", "rms", "std", "peak", "p2p", "skewness", "kurtosis", "crest", "shape", "impulse",
+                  "clearance"):
+            np.testing.assert_allclose(df[f"{ch}.{k}"], tf[k], rtol=1e-9, atol=1e-12, err_msg=k)
+        bp = band_powers(d, sample_rate=FS, bands_hz=DEFAULT_BANDS_HZ)
+        got = np.column_stack([df[f"{ch}.band_{lo:g}_{hi:g}hz"] for lo, hi in DEFAULT_BANDS_HZ])
+        np.testing.assert_allclose(got, bp, rtol=1e-5, atol=1e-7 * bp.sum(axis=1).max())
+        centroid, spread = spectral_shape(d, sample_rate=FS)
+        np.testing.assert_allclose(df[f"{ch}.centroid_hz"], centroid, rtol=1e-6)
+        np.testing.assert_allclose(df[f"{ch}.spread_hz"], spread, rtol=1e-6)
+        _, sk = spectral_kurtosis(w, sample_rate=FS)
+        np.testing.assert_allclose(df[f"{ch}.sk_max"], np.nanmax(sk, axis=1), rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(df[f"{ch}.sk_mean"], np.nanmean(sk, axis=1), rtol=1e-5, atol=1e-6)
+        env = envelope(w)
+        de = env - env.mean(axis=1, keepdims=True)
+        np.testing.assert_allclose(df[f"{ch}.env.mean"], env.mean(axis=1), rtol=1e-6)
+        np.testing.assert_allclose(df[f"{ch}.env.std"], de.std(axis=1), rtol=1e-5)
+        np.testing.assert_allclose(df[f"{ch}.env.kurtosis"], (de ** 4).mean(1) / (de ** 2).mean(1) ** 2, rtol=1e-5)
+        freqs, amp = spectrum(de, sample_rate=FS)
+        np.testing.assert_allclose(df[f"{ch}.env.peak"], amp[:, 2:].max(axis=1), rtol=1e-5)
+        # the kinematic families: the float64 tracked signal's windows
+        ang = tracked.signal[c, : len(df) * revs * spr].reshape(len(df), revs * spr)
+        plan = _mesh_plan(revs * spr, spr, kin, 3, 3, 0.5 * FS / tracked.carrier_hz.max())
+        amps = line_amplitude(ang, sample_rate=float(spr), frequencies=plan.orders)[:, : plan.n_named]
+        got = np.column_stack([df[f"{ch}.{name}"] for name in plan.names])
+        np.testing.assert_allclose(got, amps, rtol=0, atol=2e-6 * np.abs(amps).max())
+        ci = condition_indicators(tsa(ang.reshape(len(df), revs, spr).reshape(len(df), -1), samples_per_rev=spr),
+                                  mesh_order=kin.mesh_order, max_order=min(0.5 * FS / tracked.carrier_hz.max(),
+                                                                           spr / 2 - 1))
+        for k in ("fm0", "fm4", "m6a", "m8a", "na4", "er"):
+            np.testing.assert_allclose(df[f"{ch}.{k}"], ci[k], rtol=2e-5, err_msg=k)
+
+
 def test_families_without_kinematics():
     rec = _recording(3.0, labels={})
     with pytest.warns(UserWarning, match="no kinematics.*windows of 1 s"):
