@@ -858,6 +858,7 @@ def hann_power_stats(X, n, freqs, band_lo, band_hi, H):
     p = np.empty(m)
     for r in range(b):
         xr = X[r]
+        hr = H[r]
         _hann_power_row(xr, n, p)
         p[0] *= 0.5
         if n % 2 == 0:
@@ -865,12 +866,15 @@ def hann_power_stats(X, n, freqs, band_lo, band_hi, H):
         tot = 0.0
         s1 = 0.0
         s2 = 0.0
+        # the sums and the Hilbert spectrum (-i X) in one pass over the row
         for k in range(m):
             q = p[k] * scale
             p[k] = q
             tot += q
             s1 += q * freqs[k]
             s2 += q * freqs[k] * freqs[k]
+            hr[2 * k] = xr[2 * k + 1]
+            hr[2 * k + 1] = -xr[2 * k]
         for j in range(nb):
             s = 0.0
             for k in range(band_lo[j], band_hi[j]):
@@ -885,10 +889,6 @@ def hann_power_stats(X, n, freqs, band_lo, band_hi, H):
         else:
             out[r, nb + 1] = np.nan
             out[r, nb + 2] = np.nan
-        hr = H[r]
-        for k in range(1, m):
-            hr[2 * k] = xr[2 * k + 1]
-            hr[2 * k + 1] = -xr[2 * k]
         hr[0] = 0.0
         hr[1] = 0.0
         if n % 2 == 0:

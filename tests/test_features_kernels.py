@@ -443,3 +443,14 @@ def test_sk_stats_of_plain_frames_matches_the_hann_windowed_stft(nper):
     got32 = _kernels.sk_stats(np.fft.rfft(frames.astype(np.float32), axis=-1).astype(np.complex64).view(np.float32), 2,
                               nper // 2, True)
     np.testing.assert_allclose(got32[:, [0, 2]], want[:, [0, 2]], rtol=1e-4, atol=1e-5)
+
+
+def test_line_amplitudes_match_hypot_and_survive_overflowing_squares():
+    # _amplitudes takes sqrt(a^2 + b^2) (faster than np.hypot), np.hypot where the squares overflow
+    coef = RNG.standard_normal((4, 1 + 2 * 6))
+    coef[1] = np.nan  # a window without a fit stays NaN
+    groups = np.array([0, 1, 2, 3, 4, 5, -1, 2])
+    want = np.where(groups >= 0, np.hypot(coef[:, 1::2], coef[:, 2::2])[:, np.maximum(groups, 0)], np.nan)
+    np.testing.assert_allclose(_spectral._amplitudes(coef, groups), want, rtol=1e-15, atol=0)
+    huge = coef * 1e200
+    np.testing.assert_allclose(_spectral._amplitudes(huge, groups), want * 1e200, rtol=1e-15, atol=0)
