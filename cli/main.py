@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
 from pathlib import Path
 from typing import Callable
@@ -327,7 +328,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     "energies, the time-synchronous average and FM0, FM4, M6A, M8A, NA4, ER "
                                     "(names in features/FEATURES.md). Kinematics come from the recording's labels, "
                                     "--mesh-hz/--carrier-hz/--planet-hz, or --preset with --speed; without them "
-                                    "only the families that need none are computed (and the summary says so).",
+                                    "only the families that need none are computed (and the summary says so). "
+                                    "Each file's rows are kept in .OUTPUT.parts beside the output until the table "
+                                    "is written: a killed run started again with the same arguments resumes.",
                         epilog="examples:\n"
                                "  planetvib features datasets/paper -o features.parquet --jobs 2\n"
                                "  planetvib features my/*.csv.gz --sample-rate 25600 --labels labels.csv "
@@ -719,14 +722,17 @@ def _cmd_features(args) -> int:
     kin = _kinematics(args)
     if kin is not None:
         opts["kinematics"] = kin
+    # each file's rows are kept here as they come: a killed run started again resumes
+    parts = out.parent / f".{out.name}.parts"
     df, rep = feature_table(args.inputs, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
-                            labels=args.labels, read_options=_read_options(args), **opts)
+                            labels=args.labels, read_options=_read_options(args), checkpoint=parts, **opts)
     # what scoring must do again to get the same features
     df.attrs["extraction"] = {k: v for k, v in _extraction_options(args).items()}
     print(rep.summary())
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep)
     save_features(df, out)
+    shutil.rmtree(parts, ignore_errors=True)
     print(f"wrote {out}: {len(df)} windows x {sum('.' in c for c in df.columns)} features")
     return 0
 

@@ -61,6 +61,8 @@ class FeatureReport:
     families: dict[str, dict] = field(default_factory=dict)
     unlabelled: list[str] = field(default_factory=list)
     unused_labels: list[str] = field(default_factory=list)
+    #: files whose rows came from the checkpoint of an interrupted run
+    n_resumed: int = 0
 
     @property
     def n_skipped(self) -> int:
@@ -74,6 +76,8 @@ class FeatureReport:
                 skipped_fams[name] = skipped_fams.get(name, 0) + 1
         line = (f"features: {self.n_files} files, {self.n_ok} processed ({self.n_windows} windows), "
                 f"{self.n_skipped} skipped")
+        if self.n_resumed:
+            line += f"; {self.n_resumed} of them from the checkpoint of an interrupted run"
         if skipped_fams:
             line += "; families skipped for lack of kinematics or revolutions: " + ", ".join(
                 f"{k} in {v} file(s)" for k, v in sorted(skipped_fams.items()))
@@ -90,7 +94,54 @@ class FeatureReport:
         return {"n_files": self.n_files, "n_ok": self.n_ok, "n_windows": self.n_windows,
                 "n_skipped": self.n_skipped, "skipped": [list(s) for s in self.skipped],
                 "warnings": [list(w) for w in self.warnings], "families": self.families,
-                "unlabelled": list(self.unlabelled), "unused_labels": list(self.unused_labels)}
+                "unlabelled": list(self.unlabelled), "unused_labels": list(self.unused_labels),
+                "n_resumed": self.n_resumed}
+
+
+# --- the checkpoint of a long run --------------------------------------------------
+
+
+def _task_key(file: str, labels: dict, options: Mapping, read_options: Mapping) -> str | None:
+    """What a file's rows depend on: the file (path, size, modification time),
+    its labels, the options and planetvib's version.  None if the file cannot
+    be stat'ed (it is then always read, and reported if unreadable)."""
+    import hashlib
+
+    from planetvib import __version__
+    try:
+        st = os.stat(file)
+    except OSError:
+        return None
+    text = repr((os.path.abspath(file), st.st_size, st.st_mtime_ns, sorted(labels.items(), key=lambda kv: kv[0]),
+                 sorted(options.items()), sorted(read_options.items()), __version__))
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _save_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
+    """One file's rows into the checkpoint folder (atomically; a failure only costs the resume)."""
+    from planetvib._io import atomic_path
+
+    part = df.copy()
+    part.attrs = {**df.attrs, "warnings": list(ws)}
+    try:
+        folder.mkdir(exist_ok=True)
+        with atomic_path(folder / f"{key}.parquet") as tmp:
+            part.to_parquet(tmp, index=False)
+    except OSError as exc:
+        warnings.warn(f"checkpoint {folder}: {exc}; an interrupted run would start over", stacklevel=3)
+
+
+def _load_part(folder: Path, key: str):
+    """The rows of a file from the checkpoint as ``(df, "", warnings)``, or None."""
+    path = folder / f"{key}.parquet"
+    if not path.is_file():
+        return None
+    try:
+        df = pd.read_parquet(path)
+    except Exception:  # a damaged part is recomputed
+        return None
+    ws = list(df.attrs.pop("warnings", []))
+    return df, "", ws
 
 
 def warm_kernels() -> None:
@@ -259,6 +310,7 @@ def feature_table(
     progress: bool = True,
     labels=None,
     read_options: Mapping[str, Any] | None = None,
+    checkpoint: str | os.PathLike | None = None,
     **options,
 ) -> tuple[pd.DataFrame, FeatureReport]:
     """Features of many recordings, one row per window, in parallel.
@@ -287,6 +339,15 @@ def feature_table(
         Keyword arguments for ``planetvib.data.read_recording`` (for foreign
         files: ``sample_rate``, ``channels``, ``columns``, ``speed_rad_s``,
         ...).
+    checkpoint : path, optional
+        A folder that keeps each file's rows as they are computed (one
+        parquet file per recording, written atomically, keyed by the file's
+        path, size and modification time, its labels, the options and
+        planetvib's version).  A run that was killed and is started again
+        with the same folder reads the rows it had and computes only the
+        rest; the table is the same as that of an uninterrupted run.  The
+        caller removes the folder once the table is saved (``planetvib
+        features`` keeps it beside its output as ``.<name>.parts``).
     **options
         Passed to :func:`extract_features` (``kinematics``, ``window_revs``,
         ``window_s``, ``sidebands``, ``channels``, ...).
@@ -342,12 +403,23 @@ def feature_table(
         warm_kernels()  # compile once here; the workers load the kernels from numba's cache
     read_options = dict(read_options or {})
     results: list = [None] * len(tasks)
-    work = [(i, f, lab, options, read_options) for i, (f, lab) in enumerate(tasks)]
+    parts = Path(os.fspath(checkpoint)) if checkpoint is not None else None
+    keys = [_task_key(f, lab, options, read_options) if parts is not None else None for f, lab in tasks]
+    work = []
+    for i, (f, lab) in enumerate(tasks):
+        done = _load_part(parts, keys[i]) if keys[i] is not None else None
+        if done is not None:
+            results[i] = done
+            report.n_resumed += 1
+        else:
+            work.append((i, f, lab, options, read_options))
     for task, res in run_tasks(_one, work, jobs=n_jobs, scheduler=scheduler, progress=progress,
                                desc="features", unit="file"):
         if isinstance(res, TaskFailure):
             # not a PlanetvibError: a bug, reported with its type rather than lost
             res = (None, f"unexpected error (please report): {res.message}", [])
+        elif res[0] is not None and keys[task[0]] is not None:
+            _save_part(parts, keys[task[0]], res[0], res[2])
         results[task[0]] = res
 
     frames = []

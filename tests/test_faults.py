@@ -220,3 +220,73 @@ def test_full_disk_during_generate_keeps_finished_runs_and_resume_completes(tmp_
     for f in man["file"]:
         assert read_recording(folder / f).n_samples == round(float(duration) * 25600)
     assert _no_temporaries(folder) and _no_temporaries(runs)
+
+
+# --- features resume from their checkpoint -------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def four_recordings(tmp_path_factory, short_runs):
+    """Four recordings (the two short runs, each written twice under another seed label)."""
+    from planetvib.data import write_recording
+    d = tmp_path_factory.mktemp("four")
+    files = []
+    for k, (ecc, sim) in enumerate(sorted(short_runs.items()) * 2):
+        f = d / f"run{k}.mcap"
+        write_recording(f, samples=sim.samples * (1.0 + 0.1 * k), sample_rate=sim.sample_rate, channels=sim.channels,
+                        units=sim.units, labels={**sim.labels, "seed": k}, tacho=sim.tacho)
+        files.append(str(f))
+    return files
+
+
+def test_features_resume_from_the_checkpoint_gives_the_uninterrupted_table(tmp_path, four_recordings):
+    """A run that stopped after two files (their parts are in the checkpoint) and is started again
+    computes only the other two; the table equals an uninterrupted run's, row for row."""
+    from planetvib.features import feature_table
+    fresh, _ = feature_table(four_recordings, progress=False)
+    parts = tmp_path / ".f.parquet.parts"
+    _, first = feature_table(four_recordings[:2], progress=False, checkpoint=parts)
+    assert first.n_resumed == 0 and len(list(parts.glob("*.parquet"))) == 2
+    resumed, rep = feature_table(four_recordings, progress=False, checkpoint=parts)
+    assert rep.n_resumed == 2 and rep.n_ok == 4 and "2 of them from the checkpoint" in rep.summary()
+    assert len(list(parts.glob("*.parquet"))) == 4
+    resumed.attrs, fresh.attrs = {}, {}
+    pd.testing.assert_frame_equal(resumed, fresh)
+    # other options, or a file changed since, are not taken from the checkpoint
+    _, other = feature_table(four_recordings, progress=False, checkpoint=parts, window_revs=2)
+    assert other.n_resumed == 0
+    Path(four_recordings[0]).touch()
+    _, touched = feature_table(four_recordings, progress=False, checkpoint=parts)
+    assert touched.n_resumed == 3
+
+
+def test_kill_minus_nine_during_features_of_a_dataset_resumes(tmp_path):
+    """kill -9 once some files' rows are checkpointed; the rerun takes them from the checkpoint, the
+    table equals an uninterrupted run's, and the checkpoint is removed once the table is written."""
+    folder = tmp_path / "ds"
+    gen = subprocess.run(CLI + ["generate", "--eccentricities-um", "0,40", "--speeds", "121", "--seeds", "8",
+                                "--duration", "0.5", "--transient", "0.01", "--quiet", "-o", str(folder)],
+                         capture_output=True, text=True)
+    assert gen.returncode == 0, gen.stderr
+    out, ref = tmp_path / "f.parquet", tmp_path / "ref.parquet"
+    feats = CLI + ["features", str(folder), "--window-revs", "1", "--quiet"]
+    assert subprocess.run(feats + ["-o", str(ref)], capture_output=True).returncode == 0
+    parts = tmp_path / ".f.parquet.parts"
+    def finished_parts():  # not the temporary of a part being written
+        return [p for p in parts.glob("*.parquet") if not p.name.startswith(".")]
+
+    proc = subprocess.Popen(feats + ["-o", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None and len(finished_parts()) < 2:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_parts = len(finished_parts())
+    if out.exists():
+        pytest.skip("the run finished before the kill (a very fast machine)")
+    assert 2 <= n_parts < 16
+    done = subprocess.run(feats + ["-o", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert f"{n_parts} of them from the checkpoint" in done.stdout
+    assert not parts.exists()
+    pd.testing.assert_frame_equal(pd.read_parquet(out), pd.read_parquet(ref))
