@@ -723,7 +723,12 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
         mesh_plan = _mesh_plan(na, spr, kin, harmonics, sidebands, max_order)
         mesh_names = list(mesh_plan.names) + [f"mesh{h}.ser" for h in range(1, harmonics + 1)]
         n_above = int(mesh_plan.above.sum())
+    # windows per chunk: about CHUNK_ROWS rows, and a multiple of 4 rows when
+    # there are enough windows: pocketfft transforms 4 float32 rows at once
+    # in SIMD lanes, and a remainder row costs 3.7x as much
     per_chunk = max(1, CHUNK_ROWS // C)
+    lanes = 4 // math.gcd(C, 4)
+    per_chunk = min(-(-per_chunk // lanes) * lanes, max(W, 1))
     coef_all = mom_all = groups = None
     for w0 in range(0, W, per_chunk):
         w1 = min(W, w0 + per_chunk)
