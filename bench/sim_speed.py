@@ -17,7 +17,11 @@ planetvib runs at its automatic step; solve_ivp's ``rtol`` is lowered
 (atol scaled with it) until its error is no larger than planetvib's.
 
 Real-time factor: simulated seconds (transient included) per wall-clock
-second on one core, numba compilation excluded (warmed up first).
+second on one core, numba compilation excluded (warmed up first).  The last
+line's figure is for a whole run through ``simulate`` (static solve,
+stiffness tables, integration and sensor: what a user waits for), 2 s
+recorded (0.5 s with ``--quick``); the kernel-alone figure is printed
+above it.
 
 Floating-point floor: the arithmetic of one step (counted from the model's
 size: meshes, rolling elements, DOFs) divided by this machine's measured
@@ -281,7 +285,16 @@ def main():
     print(f"floating-point floor: ~{fl:.0f} flops/step at a measured {peak / 1e9:.2f} GFLOP/s scalar "
           f"= {floor_us:.3f} us/step; planetvib's step is {us_step / floor_us:.1f}x that floor")
     ratio = wall_ivp / ours.raw.wall_s
-    print(f"ratio_vs_solve_ivp={ratio:.1f} realtime_factor={rt:.2f}")
+    # what a user waits for: a whole run through `simulate` (static solve,
+    # stiffness tables, integration, sensor), as `planetvib simulate` does it
+    long = sc.replace(duration_s=0.5 if a.quick else 2.0, transient_s=0.2, snr_db=30.0)
+    t = time.perf_counter()
+    simulate(long, system=system)
+    wall_long = time.perf_counter() - t
+    rt_long = (long.duration_s + long.transient_s) / wall_long
+    print(f"real-time factor: kernel alone {rt:.2f}; a whole {long.duration_s:g} s run (+{long.transient_s:g} s "
+          f"transient) with setup and sensor {rt_long:.2f} ({wall_long:.2f} s wall)")
+    print(f"ratio_vs_solve_ivp={ratio:.1f} realtime_factor={rt_long:.2f}")
 
 
 if __name__ == "__main__":
