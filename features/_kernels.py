@@ -798,7 +798,7 @@ def gather_windows(x, starts, length):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
-def _hann_power_row(xf, n, p):
+def _hann_power_row(xf, n, p, freqs):
     """``|Xw_k|^2`` of one row into ``p`` (m,) float64, Xw the Hann-windowed spectrum from a plain rfft.
 
     ``xf`` (2m,): the rfft row X (m,) viewed as real numbers, ``xf[2k] = Re
@@ -810,17 +810,29 @@ def _hann_power_row(xf, n, p):
     ``X[-1] = conj X[1]``, and past the last bin ``conj X[m - 2]`` (n even)
     or ``conj X[m - 1]`` (n odd).  The DC bin is taken as 0, so the row's
     mean does not count.  Arithmetic in float64 whatever the dtype of ``xf``.
+    Returns the sums of ``p[k]``, ``p[k] freqs[k]`` and ``p[k] freqs[k]^2``
+    over the interior bins 2 .. m - 2 (the callers add the end bins with
+    their own weights).
     """
     m = xf.shape[0] // 2
     if m < 3:
         for k in range(m):
             p[k] = 0.0
-        return
-    # interior bins, no branches: the loop the compiler vectorises
+        return 0.0, 0.0, 0.0
+    # interior bins, no branches: the loop the compiler vectorises; it also
+    # sums them, weighted by 1, f and f^2
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
     for k in range(2, m - 1):
         vr = 0.5 * np.float64(xf[2 * k]) - 0.25 * (np.float64(xf[2 * k - 2]) + np.float64(xf[2 * k + 2]))
         vi = 0.5 * np.float64(xf[2 * k + 1]) - 0.25 * (np.float64(xf[2 * k - 1]) + np.float64(xf[2 * k + 3]))
-        p[k] = vr * vr + vi * vi
+        q = vr * vr + vi * vi
+        p[k] = q
+        f = freqs[k]
+        t0 += q
+        t1 += q * f
+        t2 += q * f * f
     x1r = np.float64(xf[2])
     x1i = np.float64(xf[3])
     v0 = -0.5 * x1r
@@ -832,6 +844,7 @@ def _hann_power_row(xf, n, p):
     vr = 0.5 * np.float64(xf[2 * m - 2]) - 0.25 * (np.float64(xf[2 * m - 4]) + np.float64(xf[2 * j]))
     vi = 0.5 * np.float64(xf[2 * m - 1]) - 0.25 * (np.float64(xf[2 * m - 3]) - np.float64(xf[2 * j + 1]))
     p[m - 1] = vr * vr + vi * vi
+    return t0, t1, t2
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
@@ -859,27 +872,30 @@ def hann_power_stats(X, n, freqs, band_lo, band_hi, H):
     for r in range(b):
         xr = X[r]
         hr = H[r]
-        _hann_power_row(xr, n, p)
+        t0, t1, t2 = _hann_power_row(xr, n, p, freqs)
         p[0] *= 0.5
         if n % 2 == 0:
             p[m - 1] *= 0.5
-        tot = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        # the sums and the Hilbert spectrum (-i X) in one pass over the row
-        for k in range(m):
-            q = p[k] * scale
-            p[k] = q
-            tot += q
-            s1 += q * freqs[k]
-            s2 += q * freqs[k] * freqs[k]
-            hr[2 * k] = xr[2 * k + 1]
-            hr[2 * k + 1] = -xr[2 * k]
+        tot = t0
+        s1 = t1
+        s2 = t2
+        for k in (0, 1, m - 1):
+            if k < m and (k != 1 or m - 1 != 1):
+                tot += p[k]
+                s1 += p[k] * freqs[k]
+                s2 += p[k] * freqs[k] * freqs[k]
+        tot *= scale
+        s1 *= scale
+        s2 *= scale
         for j in range(nb):
             s = 0.0
             for k in range(band_lo[j], band_hi[j]):
                 s += p[k]
-            out[r, j] = s
+            out[r, j] = s * scale
+        # the Hilbert spectrum, -i X
+        for k in range(m):
+            hr[2 * k] = xr[2 * k + 1]
+            hr[2 * k + 1] = -xr[2 * k]
         out[r, nb] = tot
         if tot > 0.0:
             c = s1 / tot
@@ -979,12 +995,11 @@ def hann_peak_stats(X, n, freqs, first):
     best = np.empty(_LANES)
     idx = np.empty(_LANES, dtype=np.int64)
     for r in range(b):
-        _hann_power_row(X[r], n, a2)
-        s0 = 0.0
-        s1 = 0.0
-        for k in range(1, m):
-            s0 += a2[k]
-            s1 += a2[k] * freqs[k]
+        s0, s1, _ = _hann_power_row(X[r], n, a2, freqs)
+        for k in (1, m - 1):
+            if 1 <= k < m and (k == 1 or m - 1 != 1):
+                s0 += a2[k]
+                s1 += a2[k] * freqs[k]
         if first < m:
             kb = _row_argmax(a2, first, best, idx)
             out[r, 0] = 2.0 * math.sqrt(a2[kb]) / (0.5 * n)
