@@ -264,6 +264,24 @@ def _spectral_setup(n: int, fs: float, bands_hz: tuple):
     return freqs, lo, hi, nper, f_sk
 
 
+#: pocketfft transforms this many float32 rows at once in SIMD lanes; a batch
+#: with fewer left over transforms those one by one, 3.7x slower per row
+FFT_LANES = 4
+
+
+def _rows_fft(fn, a: np.ndarray, **kw) -> np.ndarray:
+    """``fn(a, axis=-1, **kw)`` (scipy.fft.rfft or irfft) of the rows of a 2-D batch, padded with zero rows
+    to a multiple of :data:`FFT_LANES` rows (the last chunk of a file), the padding dropped."""
+    b = a.shape[0]
+    pad = -b % FFT_LANES
+    if a.ndim != 2 or pad == 0 or b == 0:
+        return fn(a, axis=-1, **kw)
+    full = np.zeros((b + pad, a.shape[1]), dtype=a.dtype)
+    full[:b] = a
+    kw.pop("overwrite_x", None)
+    return fn(full, axis=-1, overwrite_x=True, **kw)[:b]
+
+
 def _real_view(z: np.ndarray) -> np.ndarray:
     """A C-contiguous complex array (..., m) as its real numbers (..., 2m), no copy (what the kernels take)."""
     z = np.ascontiguousarray(z)
@@ -302,7 +320,7 @@ def _spectral_raw(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None 
     x32 = xt if xt.dtype == np.float32 else xt.astype(np.float32)
     if stats is None:
         stats = _kernels.time_stats(x32)
-    X = scipy.fft.rfft(x32, axis=-1)
+    X = _rows_fft(scipy.fft.rfft, x32)
     # H: the Hilbert spectrum, -i X without DC and Nyquist (the analytic
     # signal of scipy.signal.hilbert, with one real inverse FFT instead of a
     # complex one), written by the same pass that sums the power spectrum
@@ -316,12 +334,12 @@ def _spectral_raw(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None 
         out[:, nb + 3: nb + 6] = _kernels.sk_stats(_real_view(scipy.fft.rfft(frames, axis=-1)), 2, nper // 2, True)
     else:
         out[:, nb + 3: nb + 6] = np.nan
-    env, out[:, nb + 6: nb + 9] = _kernels.envelope_stats(x32, scipy.fft.irfft(H, n=n, axis=-1, overwrite_x=True),
+    env, out[:, nb + 6: nb + 9] = _kernels.envelope_stats(x32, _rows_fft(scipy.fft.irfft, H, n=n, overwrite_x=True),
                                                           stats[:, 0], stats[:, 3])
     # the kernel takes the DC bin as 0; bins 0 and 1 hold the window's
     # leakage of the mean: the peak is sought from bin 2
     if n // 2 + 1 > 2:
-        out[:, nb + 9:] = _kernels.hann_peak_stats(_real_view(scipy.fft.rfft(env, axis=-1, overwrite_x=True)), n,
+        out[:, nb + 9:] = _kernels.hann_peak_stats(_real_view(_rows_fft(scipy.fft.rfft, env, overwrite_x=True)), n,
                                                    freqs, 2)
     else:
         out[:, nb + 9:] = np.nan
@@ -749,7 +767,7 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
             ang = np.empty((C, ok.size * na))
             for i, w in enumerate(ok):
                 ang[:, i * na:(i + 1) * na] = plan.resample(rows, int(angle_start[w]) * spr, na)
-        X = scipy.fft.rfft(ang.reshape(C * ok.size, na), axis=-1)
+        X = _rows_fft(scipy.fft.rfft, ang.reshape(C * ok.size, na))
         coef, groups, caught = _mesh_coef(mesh_plan, X)
         for w in caught:
             fit_warnings.setdefault(str(w.message), w)

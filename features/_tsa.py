@@ -129,10 +129,15 @@ def _parts_from_spectrum(spec: np.ndarray, n: int, orders: np.ndarray):
     keeps the spectrum's precision (complex64 -> float32).
     """
     bins = _part_bins(spec.shape[-1], tuple(int(o) for o in orders))
-    parts = np.zeros((2,) + spec.shape, dtype=spec.dtype if np.iscomplexobj(spec) else np.complex128)
-    np.copyto(parts, spec, where=bins.reshape((2,) + (1,) * (spec.ndim - 1) + (spec.shape[-1],)))
-    regular, mesh = scipy.fft.irfft(parts, n=n, axis=-1, overwrite_x=True)
-    return regular, mesh
+    rows = int(np.prod(spec.shape[:-1], dtype=np.int64))
+    # the two masked spectra as one batch of rows, padded with zero rows to a
+    # multiple of 4 (pocketfft transforms 4 float32 rows at once in SIMD lanes)
+    parts = np.zeros((2 * rows + (-2 * rows) % 4, spec.shape[-1]),
+                     dtype=spec.dtype if np.iscomplexobj(spec) else np.complex128)
+    both = parts[: 2 * rows].reshape((2,) + spec.shape)
+    np.copyto(both, spec, where=bins.reshape((2,) + (1,) * (spec.ndim - 1) + (spec.shape[-1],)))
+    out = scipy.fft.irfft(parts, n=n, axis=-1, overwrite_x=True)[: 2 * rows].reshape((2,) + spec.shape[:-1] + (n,))
+    return out[0], out[1]
 
 
 def tsa_signals(tsa_signal, *, mesh_order: float, max_order: float | None = None) -> TsaSignals:
