@@ -39,8 +39,12 @@ tsa           yes                 FM0, FM4, M6A, M8A, NA4, ER of the TSA
 The time windows are cut to a 5-smooth length (a fast FFT size, see
 :func:`fast_length`).  Work goes in chunks of :data:`CHUNK_ROWS` (window,
 channel) rows, each chunk from resampling to features, in single precision
-with double-precision sums (see FEATURES.md, "Precision"): at ~0.5 ms per
-channel-window of 4 revolutions at 25.6 kHz, order tracking included.
+with double-precision sums (see FEATURES.md, "Precision"): at ~0.3 ms per
+channel-window of 4 revolutions at 25.6 kHz, order tracking included, of
+which ~0.1 ms are its FFTs (three of the window, the spectral kurtosis'
+frames, the tracked window and the TSA's parts) and ~0.04 ms the order
+tracking.  Each chunk stores what the families need into (C, W, k) blocks;
+the features are computed from those once per file.
 """
 from __future__ import annotations
 
