@@ -9,17 +9,61 @@ from __future__ import annotations
 
 import contextlib
 import os
+import socket
 import tempfile
 from pathlib import Path
+
+
+def _host() -> str:
+    return "".join(c if c.isalnum() else "_" for c in socket.gethostname())[:32] or "host"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def remove_stale_temporaries(path) -> list[Path]:
+    """Remove the temporaries of ``path`` that a killed writer left behind.
+
+    A temporary is named ``.<name>.tmp-<host>-<pid>-<random><suffix>``; one
+    written on this host by a process that no longer runs is removed (a
+    kill -9 gives its writer no chance to).  Temporaries of live processes,
+    of other hosts (a cluster writing into a shared folder) and of other
+    names are left alone.  Returns the files removed."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    prefix = f".{path.name}.tmp-{_host()}-"
+    removed = []
+    try:
+        names = [n for n in os.listdir(folder) if n.startswith(prefix)]
+    except OSError:
+        return removed
+    for n in names:
+        pid = n[len(prefix):].split("-", 1)[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            with contextlib.suppress(OSError):
+                os.remove(folder / n)
+                removed.append(folder / n)
+    return removed
 
 
 @contextlib.contextmanager
 def atomic_path(path, *, suffix: str | None = None):
     """Yield a temporary path beside ``path``; on success, fsync and rename
-    it onto ``path``; on an exception, remove it and re-raise."""
+    it onto ``path``; on an exception, remove it and re-raise.  Temporaries
+    of the same file left by a killed writer are removed first
+    (:func:`remove_stale_temporaries`)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", suffix=suffix or path.suffix, dir=folder)
+    remove_stale_temporaries(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-{_host()}-{os.getpid()}-", suffix=suffix or path.suffix,
+                               dir=folder)
     os.close(fd)
     # mkstemp makes the file private (0600); give it the permissions a plain
     # open() would (0666 less the umask)

@@ -8,6 +8,7 @@ must fail and of the files that must not."""
 from __future__ import annotations
 
 import errno
+import os
 import resource
 import signal
 import subprocess
@@ -75,10 +76,28 @@ def test_kill_minus_nine_during_features_keeps_the_previous_table(tmp_path, afte
     # either the previous file, untouched, or (the job had finished) a complete new table
     if out.read_bytes() != b"previous table":
         assert len(pd.read_parquet(out)) > 0
-    assert _no_temporaries(tmp_path)
+    # a kill while writing leaves the writer's temporary: the rerun removes it
     done = subprocess.run(FEATURES + ["-o", str(out)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert len(pd.read_parquet(out)) > 0
+    assert _no_temporaries(tmp_path)
+
+
+def test_a_rerun_removes_only_the_temporaries_of_dead_writers_on_this_host(tmp_path):
+    from planetvib._io import _host, atomic_path
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    target = tmp_path / "f.parquet"
+    stale = tmp_path / f".f.parquet.tmp-{_host()}-{dead.pid}-abc.parquet"
+    mine = tmp_path / f".f.parquet.tmp-{_host()}-{os.getpid()}-abc.parquet"
+    other_host = tmp_path / f".f.parquet.tmp-elsewhere-{dead.pid}-abc.parquet"
+    other_file = tmp_path / f".g.parquet.tmp-{_host()}-{dead.pid}-abc.parquet"
+    for p in (stale, mine, other_host, other_file):
+        p.write_bytes(b"partial")
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(b"new")
+    assert target.read_bytes() == b"new"
+    assert not stale.exists() and mine.exists() and other_host.exists() and other_file.exists()
 
 
 @pytest.mark.parametrize("after_s", KILL_AFTER_S)
@@ -91,13 +110,15 @@ def test_kill_minus_nine_during_train_keeps_the_previous_model(tmp_path, after_s
     time.sleep(after_s)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    if model.read_bytes() == b"previous model":
-        assert not (tmp_path / "m.card.json").exists() or (tmp_path / "m.card.json").stat().st_size > 0
-    assert _no_temporaries(tmp_path)
+    from planetvib.detect import TrainedModel
+    # under the final names: the previous model, or a complete new model with its card
+    if model.read_bytes() != b"previous model":
+        assert TrainedModel.from_file(model).classes is not None
+    # a kill while writing leaves the writer's temporaries: the rerun removes them
     done = subprocess.run(train, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    from planetvib.detect import TrainedModel
     assert TrainedModel.from_file(model).classes is not None
+    assert _no_temporaries(tmp_path)
 
 
 def test_full_disk_during_features_keeps_the_previous_table(tmp_path):
