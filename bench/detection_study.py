@@ -42,6 +42,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from planetvib.detect import feature_columns
+from planetvib.detect._cv import file_report
 from planetvib.labels import DEFAULT_BINS
 
 
@@ -52,12 +53,8 @@ def make_model(kind: str):
 
 
 def file_balanced_accuracy(y, proba, runs) -> float:
-    ids, inv = np.unique(runs, return_inverse=True)
-    sums = np.zeros((len(ids), proba.shape[1]))
-    np.add.at(sums, inv, proba)
-    truth = np.zeros(len(ids), dtype=int)
-    truth[inv] = y
-    return balanced_accuracy_score(truth, sums.argmax(axis=1))
+    """Balanced accuracy of file verdicts, as ``planetvib evaluate`` computes them."""
+    return file_report(y, proba, runs, ["c"] * proba.shape[1])["balanced_accuracy"]
 
 
 def main() -> None:
