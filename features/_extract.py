@@ -370,11 +370,6 @@ def _spectral_columns(raw: np.ndarray, n: int, fs: float, bands_hz) -> dict[str,
     return out
 
 
-def _spectral_families(xt: np.ndarray, fs: float, bands_hz, stats: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """bands, spectral and envelope families of a (B, n) batch, by name (see :func:`_spectral_raw`)."""
-    return _spectral_columns(_spectral_raw(xt, fs, bands_hz, stats), xt.shape[-1], fs, bands_hz)
-
-
 @dataclass(frozen=True, eq=False)
 class _MeshPlan:
     """The lines of the mesh family for one geometry: computed once per recording."""

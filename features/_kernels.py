@@ -43,37 +43,32 @@ _LANES = 32
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"}, error_model="numpy")
 def _row_min_max(xr, lo, hi):
-    """(min, max) of the 1-D row ``xr`` (>= 1 element); ``lo``, ``hi`` (_LANES,) scratch of its dtype."""
+    """(min, max) of the 1-D row ``xr`` (>= 1 element); ``lo``, ``hi`` (_LANES,) scratch of its dtype.
+
+    Rows of at least two lane widths are reduced in _LANES independent lanes
+    (which numba vectorises), then the lanes and the tail element by element;
+    shorter rows go element by element only."""
     n = xr.shape[0]
-    if n < 2 * _LANES:
-        a = xr[0]
-        c = xr[0]
-        for i in range(n):
-            v = xr[i]
-            if v < a:
-                a = v
-            if v > c:
-                c = v
-        return a, c
-    nl = n - n % _LANES
-    for j in range(_LANES):
-        lo[j] = xr[j]
-        hi[j] = xr[j]
-    for i in range(_LANES, nl, _LANES):
-        blk = xr[i:i + _LANES]
+    nl = 0 if n < 2 * _LANES else n - n % _LANES
+    a = xr[0]
+    c = xr[0]
+    if nl:
         for j in range(_LANES):
-            v = blk[j]
-            if v < lo[j]:
-                lo[j] = v
-            if v > hi[j]:
-                hi[j] = v
-    a = lo[0]
-    c = hi[0]
-    for j in range(_LANES):
-        if lo[j] < a:
-            a = lo[j]
-        if hi[j] > c:
-            c = hi[j]
+            lo[j] = xr[j]
+            hi[j] = xr[j]
+        for i in range(_LANES, nl, _LANES):
+            blk = xr[i:i + _LANES]
+            for j in range(_LANES):
+                v = blk[j]
+                if v < lo[j]:
+                    lo[j] = v
+                if v > hi[j]:
+                    hi[j] = v
+        for j in range(_LANES):
+            if lo[j] < a:
+                a = lo[j]
+            if hi[j] > c:
+                c = hi[j]
     for i in range(nl, n):
         v = xr[i]
         if v < a:
