@@ -19,7 +19,7 @@ from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
 from ._model import TrainedModel, _check_model_arg, _check_select, _regression_target, _splitter_text, \
     best_candidate, compare_candidates
-from ._table import Prepared, finite_or_nan, prepare
+from ._table import MAX_FLOAT_CLASSES, Prepared, finite_or_nan, prepare
 
 __all__ = ["evaluate"]
 
@@ -115,6 +115,39 @@ def _by_condition(p: Prepared, proba: np.ndarray, idx: np.ndarray) -> list[dict]
                         "balanced_accuracy": w["balanced_accuracy"], "macro_f1": w["macro_f1"],
                         "file_balanced_accuracy": f["balanced_accuracy"],
                         "file_confusion_matrix": f["confusion_matrix"]})
+    return out
+
+
+def _per_level(p: Prepared, proba: np.ndarray) -> list[dict] | None:
+    """Out-of-fold verdicts broken down by eccentricity level (µm), when the classes are bins of it.
+
+    A class pools several levels (mild is 10–30 µm by default); this says
+    where inside a class the detector errs, which is where an engineer
+    would move a bin edge or add data.  For each level present (at most
+    ``MAX_FLOAT_CLASSES`` distinct values, else None): the true class, the
+    window and file counts, the fraction correct of each, and the windows'
+    predicted classes as counts in the order of ``classes``.  A file's
+    verdict is :func:`planetvib.detect._cv.per_file`'s, as ``score`` gives it.
+    """
+    e = p.eccentricity_um
+    if p.bins is None or e is None or not np.isfinite(e).all():
+        return None
+    levels = np.unique(e)
+    if len(levels) > MAX_FLOAT_CLASSES:
+        return None
+    pred = proba.argmax(axis=1)
+    ids, _, fpred = _cv.per_file(p.y, proba, p.groups)
+    verdict = dict(zip(ids.tolist(), fpred.tolist()))
+    out = []
+    for v in levels:
+        sel = np.flatnonzero(e == v)
+        true = int(np.bincount(p.y[sel]).argmax())
+        files = np.unique(p.groups[sel])
+        out.append({"eccentricity_um": float(v), "true_class": p.classes[true],
+                    "n_rows": int(len(sel)), "n_files": int(len(files)),
+                    "window_accuracy": float(np.mean(pred[sel] == p.y[sel])),
+                    "file_accuracy": float(np.mean([verdict[g] == true for g in files.tolist()])),
+                    "predicted_windows": np.bincount(pred[sel], minlength=len(p.classes)).astype(int).tolist()})
     return out
 
 
@@ -230,7 +263,12 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         support}}), ``per_file`` (the same out-of-fold predictions as file
         verdicts, the class of the highest mean window probability as
         ``planetvib score`` gives it: ``balanced_accuracy``, ``macro_f1``,
-        ``n_files``, ``confusion_matrix``), ``candidates`` (for ``"auto"``),
+        ``n_files``, ``confusion_matrix``), ``per_level`` (the same
+        predictions per eccentricity level when the classes are bins of
+        ``eccentricity_um``: ``eccentricity_um``, ``true_class``,
+        ``n_rows``, ``n_files``, ``window_accuracy``, ``file_accuracy``,
+        ``predicted_windows`` as counts in the order of ``classes``; None
+        otherwise), ``candidates`` (for ``"auto"``),
         ``held_out_seeds`` (None without two ``dataset_seed`` values; its
         ``by_condition`` lists window- and file-level figures per speed and
         SNR), ``cross_speed`` (list of
@@ -289,7 +327,7 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
         "model": name, "model_source": source, "grouped_possible": problem is None, "reason": problem,
         "splitter": None, "n_splits": 0, "balanced_accuracy": None, "balanced_accuracy_folds": None,
         "macro_f1": None, "mae_um": None, "confusion_matrix": None, "per_class": None, "candidates": None,
-        "per_file": None, "held_out_seeds": None, "cross_speed": None, "snr_column": None, "snr_curve": None,
+        "per_file": None, "per_level": None, "held_out_seeds": None, "cross_speed": None, "snr_column": None, "snr_curve": None,
         "leaky_balanced_accuracy": None, "leaky_macro_f1": None, "leaky_splitter": None, "leaky": False,
         "leaky_overstatement": None, "notes": notes,
     }
@@ -316,6 +354,7 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
         pred = oof.argmax(axis=1)
         rep.update(_cv.full_report(p.y, pred, p.classes))
         rep["per_file"] = _cv.file_report(p.y, oof, p.groups, p.classes)
+        rep["per_level"] = _per_level(p, oof)
         rep["balanced_accuracy_folds"] = _cv.fold_scores(p.y, pred, folds)
         rep["splitter"] = _splitter_text(len(folds), p.group_column, random_state)
         rep["n_splits"] = len(folds)
@@ -423,6 +462,14 @@ def report_markdown(rep: dict) -> str:
     if rep["grouped_possible"] is False and rep["leaky"]:
         L += ["", f"Leaky (window-random) balanced accuracy, **not** a figure for new runs: "
                   f"{_f(rep['leaky_balanced_accuracy'])}"]
+    if rep.get("per_level"):
+        L += ["", "## Per eccentricity level (grouped out-of-fold)", "",
+              "| level (µm) | class | windows | files | windows correct | files correct | windows predicted as "
+              + ", ".join(rep["classes"]) + " |", "| --- | --- | --- | --- | --- | --- | --- |"]
+        for e in rep["per_level"]:
+            L.append(f"| {e['eccentricity_um']:g} | {e['true_class']} | {e['n_rows']} | {e['n_files']} | "
+                     f"{_f(e['window_accuracy'])} | {_f(e['file_accuracy'])} | "
+                     f"{' / '.join(str(c) for c in e['predicted_windows'])} |")
     if rep["cross_speed"]:
         L += ["", "## Cross-speed", "", "| train (rad/s) | test (rad/s) | balanced accuracy | macro-F1 |",
               "| --- | --- | --- | --- |"]

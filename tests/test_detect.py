@@ -20,6 +20,7 @@ from planetvib.detect import (
     evaluate,
     feature_columns,
     grouped_folds,
+    report_markdown,
     train,
 )
 
@@ -308,3 +309,45 @@ def test_one_group_per_class_trains_the_default_and_says_so():
         tm = train(df)
     assert tm.card["selected_model"] == "rf" and tm.card["selected_by"].startswith("default")
     assert tm.card["cv"]["grouped_possible"] is False and "fewer than two groups" in tm.card["cv"]["reason"]
+
+
+@pytest.fixture(scope="module")
+def hard_evaluated():
+    """A table whose classes overlap, so that some windows and files are misclassified."""
+    t = make_table(runs_per_class=6, windows=4, sep=0.7, run_offset=0.5, dataset_seeds=(1, 2), seed=3)
+    return t, evaluate(t, model="logreg")
+
+
+@pytest.mark.parametrize("which", ["separable", "hard"])
+def test_per_level_breaks_the_out_of_fold_verdicts_down_by_eccentricity(which, table, evaluated, hard_evaluated):
+    rep = evaluated[0] if which == "separable" else hard_evaluated[1]
+    table = table if which == "separable" else hard_evaluated[0]
+    if which == "hard":
+        assert 0.3 < rep["balanced_accuracy"] < 0.95 and rep["per_file"]["balanced_accuracy"] < 1.0
+    levels = sorted(table["eccentricity_um"].unique())
+    pl = rep["per_level"]
+    assert [e["eccentricity_um"] for e in pl] == levels
+    for e in pl:
+        at = table["eccentricity_um"] == e["eccentricity_um"]
+        assert e["n_rows"] == int(at.sum()) and e["n_files"] == table.loc[at, "scenario_hash"].nunique()
+        assert e["true_class"] == DEFAULT_BINS.classify(e["eccentricity_um"])
+        assert sum(e["predicted_windows"]) == e["n_rows"]
+        correct = e["predicted_windows"][rep["classes"].index(e["true_class"])]
+        assert e["window_accuracy"] == pytest.approx(correct / e["n_rows"])
+        assert 0.0 <= e["file_accuracy"] <= 1.0
+    # the level rows add up to the confusion matrix, class by class
+    cm = np.zeros((4, 4), dtype=int)
+    for e in pl:
+        cm[rep["classes"].index(e["true_class"])] += e["predicted_windows"]
+    assert cm.tolist() == rep["confusion_matrix"]
+    # files: the level counts add up to the file confusion matrix's diagonal
+    correct_files = sum(round(e["file_accuracy"] * e["n_files"]) for e in pl)
+    assert correct_files == int(np.trace(rep["per_file"]["confusion_matrix"]))
+    md = report_markdown(rep)
+    assert "## Per eccentricity level" in md and f"| {levels[-1]:g} | severe |" in md
+
+
+def test_per_level_is_none_without_binned_eccentricity(table):
+    t = table.drop(columns=["eccentricity_um"]).assign(kind=lambda d: d["severity"])
+    rep = evaluate(t, model="logreg", target="kind")
+    assert rep["per_level"] is None and "Per eccentricity level" not in report_markdown(rep)
