@@ -8,6 +8,10 @@ Reads one or more feature tables of ``planetvib generate`` datasets
    eccentricity level, out of fold with whole dataset seeds held out
    (``GroupKFold`` over the seed, 4 folds), one model per speed.  It shows
    whether the errors sit at the bin edges.
+   Beside it, the mean share of the run's eccentricity energy in the
+   in-phase pattern of its planet sets, which ring 2 barely sees, over the
+   windows classified too high, right and too low (``planetvib.sim.in_phase_share``;
+   ``bench/phase_visibility.py``, ``bench/detection_bound.py``).
 2. **Learning curve**: balanced accuracy (windows / files) on held-out
    blocks of seeds, against the number of seeds trained on.  A file's
    verdict is the class of the highest mean window probability, as
@@ -29,6 +33,7 @@ Run::
 from __future__ import annotations
 
 import argparse
+import json
 import warnings
 from pathlib import Path
 
@@ -44,6 +49,22 @@ from sklearn.preprocessing import StandardScaler
 from planetvib.detect import feature_columns
 from planetvib.detect._cv import file_report
 from planetvib.labels import DEFAULT_BINS
+from planetvib.sim import load_preset, planet_set_patterns
+
+
+def hidden_share(df: pd.DataFrame) -> np.ndarray:
+    """Per row: the share of its run's eccentricity energy in the in-phase patterns (NaN at 0 µm)."""
+    system = load_preset("paper_compound")
+    cache: dict = {}
+    out = np.full(len(df), np.nan)
+    for i, (e, ph) in enumerate(zip(df["planet_eccentricity_um"], df["planet_phase_deg"])):
+        key = (e, ph)
+        if key not in cache:
+            d = planet_set_patterns(system, np.array(json.loads(e)) * 1e-6, np.radians(json.loads(ph)))
+            total = sum(float(x.sum()) for x in d)
+            cache[key] = sum(float(x[0]) for x in d) / total if total > 0 else np.nan
+        out[i] = cache[key]
+    return out
 
 
 def make_model(kind: str):
@@ -83,6 +104,7 @@ def main() -> None:
     seed = np.array([f"{d}#{s}" for d, s in zip(dataset, df["dataset_seed"])])
     speed = df["speed_nominal_rad_s"].to_numpy(float)
     runs = df["scenario_hash"].to_numpy()
+    hidden = hidden_share(df)
     print(f"{len(df)} windows, {len(np.unique(runs))} runs, {len(np.unique(seed))} seeds at {a.snr_db:g} dB; "
           f"model {a.model}; classes {classes} (edges {list(bins.edges_um)} µm)")
 
@@ -95,6 +117,12 @@ def main() -> None:
         cells = [f"{lv:g} µm {np.mean(pred[level[at] == lv] == y[at][level[at] == lv]):.2f}"
                  for lv in np.unique(level[at])]
         print(f"  {v:g} rad/s: balanced accuracy {balanced_accuracy_score(y[at], pred):.3f}; " + ", ".join(cells))
+        sh, yt = hidden[at], y[at]
+        parts = [f"{name} {np.nanmean(sh[m]):.2f} ({int(m.sum())})" for name, m in
+                 (("too high", pred > yt), ("right", (pred == yt) & (level[at] > 0)), ("too low", pred < yt))
+                 if m.any()]
+        print("     mean in-phase share of the eccentric windows classified " + ", ".join(parts)
+              + " (random phases: 1/3)")
 
     print("\n2. learning curve: balanced accuracy windows / files on 4 held-out blocks of seeds")
     points = [int(n) for n in a.train_seeds.split(",")]

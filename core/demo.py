@@ -95,6 +95,9 @@ def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = Fals
     times["fresh_s"] = time.perf_counter() - t
     times["total_s"] = time.perf_counter() - t0
     s = scores[0]
+    from planetvib.sim import in_phase_share
+    from planetvib.sim._simulate import planet_arrays
+    shares = in_phase_share(sim.system, *planet_arrays(sim.system, fresh))
     summary = {"dataset": str(folder / "dataset"), "runs": gen.planned, "features": str(feat_path),
                "windows": int(len(df)), "model": str(model_path), "selected_model": tm.card["selected_model"],
                "balanced_accuracy": ev["balanced_accuracy"], "macro_f1": ev["macro_f1"], "mae_um": ev["mae_um"],
@@ -102,7 +105,8 @@ def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = Fals
                "fresh": {"file": str(fresh_path), "true_eccentricity_um": fresh.eccentricity_um,
                          "true_class": sim.labels["severity"], "predicted_class": s["class"],
                          "probabilities": s["probabilities"], "estimated_eccentricity_um": s["eccentricity_um"],
-                         "in_domain": s["in_domain"], "score_s": score_s},
+                         "in_domain": s["in_domain"], "score_s": score_s,
+                         "in_phase_share": shares},
                "times_s": times}
     with atomic_path(folder / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=1, default=str))
@@ -140,6 +144,12 @@ def _report(folder: Path, s: dict, ev: dict) -> None:
           f"* verdict: **{f['predicted_class']}**, estimated {f['estimated_eccentricity_um']:.1f} µm, "
           f"{'inside' if f['in_domain'] else 'OUTSIDE'} the training domain",
           "* probabilities: " + ", ".join(f"{k} {v:.2f}" for k, v in f["probabilities"].items()),
+          "* its eccentricity pattern: " + " and ".join(f"{100 * v:.0f} %" for v in f["in_phase_share"])
+          + " of the energy of the two planet sets is in the in-phase pattern (every planet eccentric the same "
+          "way relative to its own meshes; 33 % on average over random phases). Ring 2 barely sees that pattern "
+          "at 121 rad/s (40-51 dB below a sequential one, `bench/phase_visibility.py`), so a detector on ring 2 "
+          "reads a run with a large in-phase share as less eccentric than it is (README, \"What limits the "
+          "detector\").",
           f"* scoring took {f['score_s'] * 1e3:.0f} ms (features extracted beforehand)", "",
           "## Times (s)", "", "| step | s |", "|---|---|"]
     L += [f"| {k[:-2]} | {v:.1f} |" for k, v in s["times_s"].items()]

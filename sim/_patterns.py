@@ -19,10 +19,14 @@ free vibration*, J. Vib. Acoust. 121, 316-321; the same index algebra as the
 mesh-phasing rules of Parker & Lin 2004, J. Mech. Des. 126, 365-370).
 
 What planetvib's simulation shows about the in-phase pattern
-(``bench/phase_visibility.py``): ring 2's translations stay exactly zero
-(symmetry), and its torsion carries the pattern 40-48 dB below a
-sequential (index ±1) pattern of the same size at 121 rad/s and about 21 dB
-below at 378 rad/s.  At the planet rotation frequency (tens of Hz) the
+(``bench/phase_visibility.py``, 2-4 s noise-free runs): ring 2's
+translations stay exactly zero (symmetry), and its torsion carries the
+pattern 37-51 dB below a sequential (index ±1) pattern of the same size at
+121 rad/s, from 15 to 70 µm, and about 21 dB below at 378 rad/s.  The
+patterns superpose within 2 % at 15 µm; from 30 µm on, where contact is
+lost, they do not (errors 0.2 at 30 µm, about 1 at 50-70 µm), so there an
+in-phase part mixed with a sequential one can reach the sensor through the
+nonlinearity.  At the planet rotation frequency (tens of Hz) the
 in-phase pattern is a kinematic error that the rigid-body rotations of the
 carrier and the planets take up without deflecting a mesh, so it reaches
 the sensor only through inertia, which grows with the square of the speed.
