@@ -181,6 +181,31 @@ def test_scoring_a_table_without_the_models_features_is_refused(trained):
 
 
 # ---------------------------------------------------------------- scoring
+def _leaves(obj, path=""):
+    if isinstance(obj, dict):
+        out = [(path + ".keys", sorted(obj))]
+        for k in sorted(obj):
+            out += _leaves(obj[k], f"{path}.{k}")
+        return out
+    if isinstance(obj, (list, tuple)):
+        out = [(path + ".len", len(obj))]
+        for i, v in enumerate(obj):
+            out += _leaves(v, f"{path}[{i}]")
+        return out
+    return [(path, obj)]
+
+
+def _assert_same(a, b):
+    """Equal structure, strings, ints and booleans; floats equal to 1e-12."""
+    la, lb = _leaves(a), _leaves(b)
+    assert [p for p, _ in la] == [p for p, _ in lb]
+    for (p, x), (_, y) in zip(la, lb):
+        if isinstance(x, float) and not isinstance(x, bool):
+            assert isinstance(y, float) and y == pytest.approx(x, rel=1e-12, abs=1e-12), p
+        else:
+            assert x == y, p
+
+
 def test_score_files_equals_predict_aggregated_by_hand(trained):
     df, tm = trained
     new = make_table(runs_per_class=1, windows=7, seed=11, prefix="new")
@@ -197,9 +222,11 @@ def test_score_files_equals_predict_aggregated_by_hand(trained):
         assert [w["class"] for w in r["windows"]] == rows["class"].tolist()
         assert [w["window"] for w in r["windows"]] == rows["window"].tolist()
         assert r["n_windows"] == len(rows) == 7
-        # one file alone gets the same verdict as inside the whole table
+        # one file alone gets the same verdict as inside the whole table (floats to
+        # rounding: BLAS blocks a batch of other size differently in the last bit)
         alone = tm.score_files(new[new["file"] == r["file"]])
-        assert alone == [r]
+        assert len(alone) == 1
+        _assert_same(alone[0], r)
     json.dumps(res, allow_nan=False)
     assert np.mean([r["class"] == c for r, c in zip(res, CLASSES)]) >= 0.75
     # evaluate's file verdicts (detect._cv.per_file) are the same as score's
