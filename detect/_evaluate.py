@@ -327,7 +327,8 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
         "model": name, "model_source": source, "grouped_possible": problem is None, "reason": problem,
         "splitter": None, "n_splits": 0, "balanced_accuracy": None, "balanced_accuracy_folds": None,
         "macro_f1": None, "mae_um": None, "confusion_matrix": None, "per_class": None, "candidates": None,
-        "per_file": None, "per_level": None, "held_out_seeds": None, "cross_speed": None, "snr_column": None, "snr_curve": None,
+        "per_file": None, "per_level": None, "held_out_seeds": None, "cross_speed": None, "snr_column": None,
+        "snr_curve": None,
         "leaky_balanced_accuracy": None, "leaky_macro_f1": None, "leaky_splitter": None, "leaky": False,
         "leaky_overstatement": None, "notes": notes,
     }
