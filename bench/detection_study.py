@@ -54,13 +54,15 @@ from planetvib.sim import load_preset, planet_set_patterns
 
 def hidden_share(df: pd.DataFrame) -> np.ndarray:
     """Per row: the share of its run's eccentricity energy in the in-phase patterns (NaN at 0 µm)."""
-    system = load_preset("paper_compound")
     cache: dict = {}
+    systems: dict = {}
     out = np.full(len(df), np.nan)
-    for i, (e, ph) in enumerate(zip(df["planet_eccentricity_um"], df["planet_phase_deg"])):
-        key = (e, ph)
+    for i, key in enumerate(zip(df["preset"], df["planet_eccentricity_um"], df["planet_phase_deg"])):
         if key not in cache:
-            d = planet_set_patterns(system, np.array(json.loads(e)) * 1e-6, np.radians(json.loads(ph)))
+            preset, e, ph = key
+            if preset not in systems:
+                systems[preset] = load_preset(preset)
+            d = planet_set_patterns(systems[preset], np.array(json.loads(e)) * 1e-6, np.radians(json.loads(ph)))
             total = sum(float(x.sum()) for x in d)
             cache[key] = sum(float(x[0]) for x in d) / total if total > 0 else np.nan
         out[i] = cache[key]

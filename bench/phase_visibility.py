@@ -29,7 +29,7 @@ import argparse
 
 import numpy as np
 
-from planetvib.sim import Scenario, load_preset, simulate
+from planetvib.sim import Scenario, in_phase_share, load_preset, planet_set_members, simulate
 
 
 def main() -> None:
@@ -41,9 +41,7 @@ def main() -> None:
     system = load_preset("paper_compound")
     planets = list(system.planets)
     psi = np.array([system.bodies[p].angle for p in planets])
-    sets: dict = {}
-    for i, p in enumerate(planets):
-        sets.setdefault(system.bodies[p].planet_set, []).append(i)
+    sets = planet_set_members(system)
 
     for speed in (float(s) for s in a.speeds.split(",")):
         def run(ecc_um, phase_rad):
@@ -70,14 +68,15 @@ def main() -> None:
                 X = np.fft.rfft((x - x.mean(axis=0)) * w[:, None], axis=0) * 2.0 / w.sum()
                 return X[bins]
 
-            order = sorted(members, key=lambda i: psi[i] % (2 * np.pi))
             rank = np.empty(len(planets), dtype=int)
-            rank[order] = np.arange(len(order))
+            rank[members] = np.arange(len(members))
             diffs = {}
             for name, k in (("index +1", 1), ("index -1", -1), ("in phase", 0)):
                 ecc = np.zeros(len(planets))
                 ecc[members] = a.amp_um
-                ph = psi + 0.4 + 2 * np.pi * k * rank / len(order)   # D_k pattern relative to the radial lines
+                ph = psi + 0.4 + 2 * np.pi * k * rank / len(members)   # D_k pattern relative to the radial lines
+                if k == 0:
+                    assert np.isclose(in_phase_share(system, ecc * 1e-6, ph)[list(sets).index(set_name)], 1.0)
                 x, _, _ = run(ecc, ph)
                 diffs[name] = (x - x0, ph)
             ref = np.sum(np.abs(lines(diffs["index +1"][0])) ** 2)

@@ -15,7 +15,7 @@ modes, static_equilibrium, ModalResult
     The linear time-averaged model.
 Scenario, simulate, Simulation, characteristic_frequencies
     Dynamic simulation of a run and its sensor signals.
-planet_set_patterns, in_phase_share
+planet_set_members, planet_set_patterns, in_phase_share
     How planet eccentricities split into cyclic patterns, and the share in
     the in-phase pattern that a ring sensor barely sees.
 plot_mesh_stiffness
@@ -28,7 +28,7 @@ from planetvib.sim._simulate import Simulation, characteristic_frequencies, simu
 from planetvib.sim._system import System, load_preset, load_system, preset_names
 from planetvib.sim._modal import ModalResult, modes, static_equilibrium
 from planetvib.sim._plots import plot_mesh_stiffness
-from planetvib.sim._patterns import in_phase_share, planet_set_patterns
+from planetvib.sim._patterns import in_phase_share, planet_set_members, planet_set_patterns
 
 __all__ = [
     "Gear", "centre_distance", "check_mesh", "contact_ratio",
@@ -37,6 +37,6 @@ __all__ = [
     "System", "load_preset", "load_system", "preset_names",
     "ModalResult", "modes", "static_equilibrium",
     "Scenario", "Simulation", "characteristic_frequencies", "simulate",
-    "planet_set_patterns", "in_phase_share",
+    "planet_set_members", "planet_set_patterns", "in_phase_share",
     "plot_mesh_stiffness",
 ]

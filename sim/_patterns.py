@@ -39,7 +39,21 @@ import numpy as np
 
 from planetvib.errors import ConfigError
 
-__all__ = ["planet_set_patterns", "in_phase_share"]
+__all__ = ["planet_set_members", "planet_set_patterns", "in_phase_share"]
+
+
+def planet_set_members(system) -> dict[str, list[int]]:
+    """Each planet set's planets as indices into ``system.planets``, in increasing carrier angle.
+
+    The order in which :func:`planet_set_patterns` takes the DFT; sets in the
+    order of their first planet.
+    """
+    planets = list(system.planets)
+    sets: dict = {}
+    for i, p in enumerate(planets):
+        sets.setdefault(system.bodies[p].planet_set, []).append(i)
+    return {name: sorted(m, key=lambda i: system.bodies[planets[i]].angle % (2 * np.pi))
+            for name, m in sets.items()}
 
 
 def planet_set_patterns(system, eccentricity_m, phase_rad) -> list[np.ndarray]:
@@ -70,12 +84,8 @@ def planet_set_patterns(system, eccentricity_m, phase_rad) -> list[np.ndarray]:
                               f"{len(planets)} finite values, one per planet")
     if np.any(e < 0):
         raise ConfigError("eccentricity_m", e.tolist(), "values >= 0 m")
-    sets: dict = {}
-    for i, p in enumerate(planets):
-        sets.setdefault(system.bodies[p].planet_set, []).append(i)
     out = []
-    for members in sets.values():
-        idx = sorted(members, key=lambda i: system.bodies[planets[i]].angle % (2 * np.pi))
+    for idx in planet_set_members(system).values():
         psi = np.array([system.bodies[planets[i]].angle for i in idx])
         z = e[idx] * np.exp(1j * (ph[idx] - psi))
         out.append(np.abs(np.fft.fft(z)) ** 2 / len(idx))

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planetvib.errors import ConfigError
-from planetvib.sim import Scenario, in_phase_share, load_preset, planet_set_patterns, simulate
+from planetvib.sim import Scenario, in_phase_share, load_preset, planet_set_members, planet_set_patterns, simulate
 
 
 @pytest.fixture(scope="module")
@@ -90,3 +90,13 @@ def test_ring_torsion_barely_sees_an_in_phase_pattern_at_121_rad_s(short_set_run
     inp = short_set_runs["in_phase"][:, 0] - short_set_runs["zero"][:, 0]
     ratio_db = 20 * np.log10(np.sqrt(np.mean(inp ** 2)) / np.sqrt(np.mean(seq ** 2)))
     assert ratio_db < -30.0
+
+
+def test_planet_set_members_in_carrier_angle_order(system):
+    sets = planet_set_members(system)
+    assert sorted(sets) == ["long", "short"]
+    assert sorted(i for m in sets.values() for i in m) == list(range(len(system.planets)))
+    for name, members in sets.items():
+        assert all(system.bodies[system.planets[i]].planet_set == name for i in members)
+        angles = [system.bodies[system.planets[i]].angle % (2 * np.pi) for i in members]
+        assert angles == sorted(angles)
