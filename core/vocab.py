@@ -262,6 +262,11 @@ LABEL_SEVERITY = "severity"
 LABEL_PLANETS = "planets"
 LABEL_PLANET_ECCENTRICITY_UM = "planet_eccentricity_um"
 LABEL_PLANET_PHASE_DEG = "planet_phase_deg"
+#: Each planet set's eccentricity split by cyclic pattern (``planetvib.sim.pattern_labels``): the in-phase
+#: amplitude ``sqrt(|D_0|^2 / N)`` and the sequential one ``sqrt(sum_{k != 0} |D_k|^2 / N)``, µm, one value
+#: per planet set; over all sets, the squares sum to the planets' sum of squared eccentricities (Parseval).
+LABEL_PATTERN_IN_PHASE_UM = "pattern_in_phase_um"
+LABEL_PATTERN_SEQUENTIAL_UM = "pattern_sequential_um"
 LABEL_SPEED_RAD_S = "speed_rad_s"
 LABEL_LOAD_NM = "load_nm"
 LABEL_SEED = "seed"
@@ -282,7 +287,7 @@ LABEL_SNR_NOMINAL_DB = "snr_nominal_db"
 #: The fixed keys of a run's labels, in the order a run writes them.
 RUN_LABEL_KEYS = (LABEL_PRESET, LABEL_SCENARIO_HASH, LABEL_PLANETVIB_VERSION, LABEL_ECCENTRICITY_UM,
                   LABEL_SEVERITY, LABEL_PLANETS, LABEL_PLANET_ECCENTRICITY_UM, LABEL_PLANET_PHASE_DEG,
-                  LABEL_SPEED_RAD_S, LABEL_LOAD_NM, LABEL_SEED, LABEL_SNR_DB, LABEL_SAMPLE_RATE_HZ,
+                  LABEL_PATTERN_IN_PHASE_UM, LABEL_PATTERN_SEQUENTIAL_UM, LABEL_SPEED_RAD_S, LABEL_LOAD_NM, LABEL_SEED, LABEL_SNR_DB, LABEL_SAMPLE_RATE_HZ,
                   LABEL_DURATION_S, LABEL_INPUT_MEMBER, LABEL_CARRIER_HZ, LABEL_MESH_HZ, LABEL_PLANET_PASS_HZ)
 #: The keys a dataset adds to the labels of each run.
 DATASET_LABEL_KEYS = (LABEL_SPEED_NOMINAL_RAD_S, LABEL_DATASET_SEED, LABEL_SNR_NOMINAL_DB)

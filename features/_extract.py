@@ -65,6 +65,7 @@ import pandas as pd
 import scipy.fft
 
 from planetvib.errors import ConfigError, RecordingError
+from planetvib import vocab
 from planetvib.vocab import LABEL_INPUT_MEMBER, LABEL_SPEED_RAD_S, label_column, member_hz_label
 
 from . import _kernels
@@ -228,6 +229,24 @@ def _encoder_windows(rt: np.ndarray, revs: int, angle_ok: np.ndarray, angle_star
     win = np.column_stack([rt[b], rt[b + revs]]).astype(np.float64)
     win[~np.asarray(angle_ok, dtype=bool)] = np.nan
     return win
+
+
+def _add_pattern_labels(labels: dict) -> None:
+    """Give a simulated run recorded before the pattern labels existed its ``pattern_*_um`` labels.
+
+    The detector learns each planet set's in-phase and sequential
+    eccentricity from them (``detect/_patterns.py``); a run simulated by an
+    earlier planetvib has the planets' eccentricities and phases, from which
+    :func:`planetvib.sim.pattern_labels_of_run` recomputes them exactly.  A
+    user's recording (no planet labels) is left as it is.
+    """
+    if (vocab.LABEL_PATTERN_IN_PHASE_UM in labels or vocab.LABEL_PLANET_ECCENTRICITY_UM not in labels
+            or vocab.LABEL_PLANET_PHASE_DEG not in labels):
+        return
+    from planetvib.sim import pattern_labels_of_run   # the simulation's geometry, only for simulated runs
+    lab = pattern_labels_of_run(labels)
+    if lab is not None:
+        labels.update(lab)
 
 
 def _input_encoder(recording, labels: Mapping[str, Any]):
@@ -795,6 +814,7 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     all_labels = dict(recording.labels or {})
     if labels:
         all_labels.update(labels)
+    _add_pattern_labels(all_labels)
     kin = kinematics if kinematics is not None else Kinematics.from_labels(all_labels)
     if kin is not None and not isinstance(kin, Kinematics):
         raise ConfigError("kinematics", type(kin).__name__, "a planetvib.features.Kinematics or None")

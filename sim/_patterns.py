@@ -37,9 +37,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from planetvib import vocab
 from planetvib.errors import ConfigError
 
-__all__ = ["planet_set_members", "planet_set_patterns", "in_phase_share"]
+__all__ = ["planet_set_members", "planet_set_patterns", "in_phase_share", "pattern_labels", "pattern_labels_of_run"]
 
 
 def planet_set_members(system) -> dict[str, list[int]]:
@@ -106,3 +107,86 @@ def in_phase_share(system, eccentricity_m, phase_rad) -> list[float]:
         total = float(d.sum())
         shares.append(float(d[0] / total) if total > 0 else float("nan"))
     return shares
+
+
+def pattern_labels(system, eccentricity_m, phase_rad) -> dict[str, list[float]]:
+    """Each planet set's in-phase and sequential eccentricity amplitude (µm), as a run's labels.
+
+    ``pattern_in_phase_um`` is ``sqrt(|D_0|^2 / N)`` and
+    ``pattern_sequential_um`` is ``sqrt(sum_{k != 0} |D_k|^2 / N)`` of
+    :func:`planet_set_patterns`, one value per planet set in the order of
+    :func:`planet_set_members`: the root-sum-square over the set's planets
+    of the eccentricity each pattern carries (a set of three planets at
+    10 µm, all in one pattern, gives 17.3 µm there).  By Parseval, the
+    squares of both lists sum to ``sum_n E_n^2`` over all planets, so
+    ``sqrt(sum(in^2 + seq^2) / n_planets)`` is the planets' RMS eccentricity.
+    The split is the one the sensors make (module docstring): the in-phase
+    part is a transmission error that the shaft encoders see, the
+    sequential part a ring vibration that the accelerometers see; the
+    detector learns each part from its own sensor (``detect/_patterns.py``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from planetvib.sim import load_preset
+    >>> s = load_preset("paper_compound")
+    >>> lab = pattern_labels(s, np.full(6, 10e-6), np.zeros(6))   # every planet at 10 µm, directions 0 deg
+    >>> [round(v, 3) for v in lab["pattern_sequential_um"]], [round(v, 3) for v in lab["pattern_in_phase_um"]]
+    ([17.321, 17.321], [0.0, 0.0])
+    >>> e = np.array(lab["pattern_in_phase_um"] + lab["pattern_sequential_um"])
+    >>> round(float(np.sqrt(np.sum(e ** 2) / 6)), 6)   # the RMS of six planets at 10 µm
+    10.0
+    """
+    ins, seqs = [], []
+    for d in planet_set_patterns(system, eccentricity_m, phase_rad):
+        ins.append(float(np.sqrt(d[0])) * 1e6)
+        seqs.append(float(np.sqrt(max(float(d[1:].sum()), 0.0))) * 1e6)
+    return {vocab.LABEL_PATTERN_IN_PHASE_UM: ins, vocab.LABEL_PATTERN_SEQUENTIAL_UM: seqs}
+
+
+def pattern_labels_of_run(labels) -> dict[str, list[float]] | None:
+    """:func:`pattern_labels` from a run's other labels, for recordings made before they existed.
+
+    Needs ``preset`` (a preset name), ``planets`` (the preset's planet names,
+    in its order), ``planet_eccentricity_um`` and ``planet_phase_deg``
+    (lists or their JSON text).  None when any is missing or does not fit
+    the preset: a user's recording has no planets to split.
+    """
+    import json
+
+    from planetvib.sim._system import load_preset
+
+    def _list(v):
+        if isinstance(v, str):
+            try:
+                v = json.loads(v)
+            except ValueError:
+                return None
+        return list(v) if isinstance(v, (list, tuple, np.ndarray)) else None
+
+    try:
+        preset = labels.get(vocab.LABEL_PRESET)
+        planets = _list(labels.get(vocab.LABEL_PLANETS))
+        ecc = _list(labels.get(vocab.LABEL_PLANET_ECCENTRICITY_UM))
+        ph = _list(labels.get(vocab.LABEL_PLANET_PHASE_DEG))
+        if not isinstance(preset, str) or planets is None or ecc is None or ph is None:
+            return None
+        system = _preset(preset, load_preset)
+        if system is None or [system.bodies[p].name for p in system.planets] != [str(p) for p in planets]:
+            return None
+        return pattern_labels(system, np.asarray(ecc, dtype=float) * 1e-6, np.radians(np.asarray(ph, dtype=float)))
+    except (ConfigError, TypeError, ValueError):
+        return None
+
+
+_PRESETS: dict = {}
+
+
+def _preset(name: str, load):
+    """A preset's system, loaded once per process (None when there is no such preset)."""
+    if name not in _PRESETS:
+        try:
+            _PRESETS[name] = load(name)
+        except ConfigError:   # not one of the presets (a user's TOML path, say): no split
+            _PRESETS[name] = None
+    return _PRESETS[name]

@@ -29,6 +29,7 @@ from planetvib.sim import _kernels
 from planetvib.sim._kernels import Packed, Recorder
 from planetvib.sim._encoder import MIN_TICKS_PER_EDGE, EncoderSpec, encoder_tracks, resolve_encoder_members
 from planetvib.sim._modal import linearised_stiffness, static_equilibrium
+from planetvib.sim._patterns import pattern_labels
 from planetvib.sim._scenario import Scenario
 from planetvib.sim._system import System, external_load, load_preset
 
@@ -532,6 +533,7 @@ def run_labels(system: System, scenario: Scenario, ecc: np.ndarray, ph: np.ndarr
         "planets": planets,
         "planet_eccentricity_um": [float(x * 1e6) for x in ecc],
         "planet_phase_deg": [float(np.degrees(x)) for x in ph],
+        **pattern_labels(system, ecc, ph),
         "speed_rad_s": float(scenario.speed_rad_s),
         "load_nm": float(system.load_torque if scenario.load_nm is None else scenario.load_nm),
         "seed": int(scenario.seed),
