@@ -42,10 +42,14 @@ from sklearn.svm import SVC
 
 from planetvib.errors import ConfigError
 
+from ._patterns import PatternClassifier
+
 __all__ = ["CANDIDATES", "DEFAULT_MODEL", "make_classifier", "make_regressor", "make_domain_detector"]
 
-#: Candidate classifiers, in the order used to break ties (simplest first).
-CANDIDATES = ("logreg", "rf", "hgb", "svm")
+#: Candidate classifiers, in the order used to break ties (simplest first).  ``"patterns"`` (the bin of
+#: the eccentricity estimated pattern by pattern, ``_patterns.py``) needs the pattern labels of simulated
+#: runs and a severity binned from µm; on other tables it drops out of the comparison and says why.
+CANDIDATES = ("logreg", "rf", "hgb", "svm", "patterns")
 
 #: Used when the candidates cannot be compared (a class with fewer than two groups):
 #: a random forest needs no scaling, has no hyperparameter that matters much and
@@ -57,27 +61,47 @@ def _imputer():
     return SimpleImputer(strategy="median", keep_empty_features=True)
 
 
-def make_classifier(name: str, *, feature_select: int | None = None, random_state: int = 0) -> Pipeline:
+def make_classifier(name: str, *, feature_select: int | None = None, random_state: int = 0,
+                    class_edges_um=None):
     """An unfitted candidate pipeline.
 
     Parameters
     ----------
-    name : {"logreg", "rf", "hgb", "svm"}
-        Logistic regression, random forest, histogram gradient boosting or
-        an RBF support vector machine.
+    name : {"logreg", "rf", "hgb", "svm", "patterns"}
+        Logistic regression, random forest, histogram gradient boosting, an
+        RBF support vector machine, or the severity bin of the eccentricity
+        estimated pattern by pattern
+        (:class:`~planetvib.detect._patterns.PatternClassifier`, fitted on
+        :func:`~planetvib.detect._cv.fit_target`).
     feature_select : int, optional
         Keep the ``k`` features with the highest ANOVA F-value
         (``SelectKBest(f_classif)``), fitted inside each training fold.
     random_state : int
         Seed of the randomised learners.
+    class_edges_um : tuple of (float, float), optional
+        For ``"patterns"``: each class code's eccentricity interval in µm
+        (:func:`~planetvib.detect._patterns.class_edges`).
 
     Returns
     -------
-    sklearn.pipeline.Pipeline
-        ``impute -> [scale] -> [select] -> clf``.
+    sklearn.pipeline.Pipeline or PatternClassifier
+        ``impute -> [scale] -> [select] -> clf``; the pattern classifier
+        holds the same steps inside.
+
+    Examples
+    --------
+    >>> make_classifier("logreg").steps[-1][0]
+    'clf'
+    >>> make_classifier("patterns", class_edges_um=((-float("inf"), 5.0), (5.0, float("inf"))))
+    PatternClassifier(class_edges_um=((-inf, 5.0), (5.0, inf)))
     """
     if name not in CANDIDATES:
         raise ConfigError("model", name, f"'auto' or one of {list(CANDIDATES)}")
+    if name == "patterns":
+        if not class_edges_um:
+            raise ConfigError("model", name, "a severity target binned from eccentricity_um (µm)",
+                              hint="the pattern estimator gives µm; its classes are the bins of the estimate")
+        return PatternClassifier(class_edges_um=tuple(class_edges_um), feature_select=feature_select)
     steps = [("impute", _imputer())]
     if name in ("logreg", "svm"):
         steps.append(("scale", StandardScaler()))

@@ -34,6 +34,8 @@ from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold
 
 from planetvib.errors import ConfigError
 
+from ._patterns import needs_parts
+
 __all__ = ["grouped_folds", "grouping_problem"]
 
 #: Below this many rows every fit and prediction runs single-threaded (see :func:`few_threads`).
@@ -126,10 +128,40 @@ def window_folds(y, *, n_splits: int = 5, random_state: int = 0) -> list[tuple[n
     return list(cv.split(np.zeros(len(y)), y))
 
 
+def fit_target(est, p) -> np.ndarray:
+    """What a classifier ``est`` is fitted on for the prepared table ``p``.
+
+    The class codes ``p.y``; for the pattern estimator
+    (:class:`~planetvib.detect._patterns.PatternClassifier`), the columns
+    ``[code, eccentricity_um, pattern parts...]`` it learns from (row by row,
+    so fold indices slice it as they slice ``p.y``).
+    """
+    if not needs_parts(est):
+        return p.y
+    if p.patterns is None:
+        raise ConfigError("model", "patterns", "a feature table with the pattern labels of simulated runs "
+                          "(pattern_in_phase_um, pattern_sequential_um)",
+                          hint="tables of users' recordings have none: choose another model")
+    ecc = p.eccentricity_um if p.eccentricity_um is not None else np.full(len(p.y), np.nan)
+    return np.column_stack([p.y.astype(float), ecc, p.patterns])
+
+
+def regression_target(est, p) -> np.ndarray | None:
+    """What a regressor ``est`` is fitted on: the pattern parts for the pattern estimator, else µm (or None)."""
+    if needs_parts(est):
+        return p.patterns
+    return p.eccentricity_um
+
+
+def codes(y: np.ndarray) -> np.ndarray:
+    """The class codes of a fit target (:func:`fit_target`): ``y`` itself, or its first column."""
+    return y if y.ndim == 1 else y[:, 0].astype(np.int64)
+
+
 def fit_predict_proba(est, X_tr, y_tr, X_te, n_classes: int) -> np.ndarray:
     """Fit a clone on the training rows and return probabilities of all ``n_classes`` (n_te, K)."""
     out = np.zeros((len(X_te), n_classes))
-    present = np.unique(y_tr)
+    present = np.unique(codes(y_tr))
     if len(present) == 1:           # a training set of one class predicts that class
         out[:, present[0]] = 1.0
         return out
@@ -163,8 +195,11 @@ def oof_proba(est, X, y, folds, n_classes: int, *, n_jobs: int = 1) -> np.ndarra
 
 
 def oof_regression(est, X, target, folds, *, n_jobs: int = 1) -> np.ndarray:
-    """Out-of-fold regression (n,), NaN where the target is unknown; trains on known rows only."""
-    known = np.isfinite(target)
+    """Out-of-fold regression (n,), NaN where the target is unknown; trains on known rows only.
+
+    ``target`` is (n,) µm, or (n, P) for the pattern estimator (a row is known when all its parts are).
+    """
+    known = np.isfinite(target) if target.ndim == 1 else np.isfinite(target).all(axis=1)
     jobs = [(tr[known[tr]], te[known[te]]) for tr, te in folds]
     jobs = [(tr, te) for tr, te in jobs if len(tr) and len(te)]
     parts = Parallel(n_jobs=n_jobs)(delayed(fit_predict)(est, X[tr], target[tr], X[te]) for tr, te in jobs)

@@ -19,8 +19,9 @@ from planetvib.errors import ConfigError
 from planetvib.labels import DEFAULT_BINS, SeverityBins
 
 from . import _cv
-from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
+from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier
 from ._model import TrainedModel, _check_model_arg, _check_select, _regression_target, _splitter_text, \
+    make_candidate, regressor_for, \
     best_candidate, compare_candidates
 from ._sensors import SENSOR_SETS, SENSOR_WORDS, _families, select_sensors, sensor_columns, sensor_needs, \
     sensor_of
@@ -210,7 +211,7 @@ def _held_out_seeds(p: Prepared, est, X, split: SeedSplit | None, *, n_jobs) -> 
     """The held-out-seed report and its out-of-fold probabilities (None, None without seeds)."""
     if split is None:
         return None, None
-    proba = _cv.oof_proba(est, X, p.y, split.folds, len(p.classes), n_jobs=n_jobs)
+    proba = _cv.oof_proba(est, X, _cv.fit_target(est, p), split.folds, len(p.classes), n_jobs=n_jobs)
     return {"column": split.column, "splitter": split.splitter, **_seed_figures(p, split, proba)}, proba
 
 
@@ -289,6 +290,7 @@ def _sensor_sets(p: Prepared, sc: SetColumns | None, reason: str | None, est, re
         return None
     q = sc.q
     ecc = _regression_target(q)
+    reg_target = _cv.regression_target(reg_est, q) if reg_est is not None else None
     K = len(q.classes)
     out = {}
     for s in sets:
@@ -306,11 +308,12 @@ def _sensor_sets(p: Prepared, sc: SetColumns | None, reason: str | None, est, re
         if main_proba is not None and fnames == list(p.feature_names):
             proba = main_proba
         else:
-            proba = _cv.oof_proba(_narrow(est, len(cols)), X, q.y, split.folds, K, n_jobs=n_jobs)
+            proba = _cv.oof_proba(_narrow(est, len(cols)), X, _cv.fit_target(est, q), split.folds, K,
+                                  n_jobs=n_jobs)
         entry.update(_seed_figures(q, split, proba))
         entry["mae_um"] = None
-        if ecc is not None and reg_est is not None:
-            rp = _cv.oof_regression(reg_est, X, ecc, split.folds, n_jobs=n_jobs)
+        if ecc is not None and reg_target is not None:
+            rp = _cv.oof_regression(reg_est, X, reg_target, split.folds, n_jobs=n_jobs)
             ok = np.isfinite(rp) & np.isfinite(ecc)
             entry["mae_um"] = float(np.mean(np.abs(rp[ok] - ecc[ok]))) if ok.any() else None
         out[s] = entry
@@ -372,7 +375,8 @@ def _cross_speed(p: Prepared, est, X, *, n_jobs, notes: list | None = None) -> l
                 entry.update({"balanced_accuracy": None, "macro_f1": None,
                               "reason": f"the rows at {a:g} rad/s hold a single class"})
             else:
-                pr = _cv.fit_predict_proba(est, X[tr], p.y[tr], X[te], len(p.classes)).argmax(axis=1)
+                pr = _cv.fit_predict_proba(est, X[tr], _cv.fit_target(est, p)[tr], X[te],
+                                           len(p.classes)).argmax(axis=1)
                 entry.update(_cv.scores(p.y[te], pr))
             out.append(entry)
     return out
@@ -404,7 +408,7 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
     ----------
     df : pandas.DataFrame
         A feature table (see :func:`~planetvib.detect.train`).
-    model : {"auto", "logreg", "rf", "hgb", "svm"} or TrainedModel
+    model : {"auto", "logreg", "rf", "hgb", "svm", "patterns"} or TrainedModel
         A candidate name; ``"auto"`` compares the candidates on the grouped
         folds and reports the best (its figure is slightly optimistic, since
         the choice was made on the same folds: the report says so); a
@@ -558,8 +562,8 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         prepare_args = {"target": target, "group": group, "bins": bins if bins is not None else DEFAULT_BINS}
         p = prepare(df, feature_names=sensor_columns(df, sensors), **prepare_args)
         k_sel = _check_select(feature_select, len(p.feature_names))
-        est = None if model == "auto" else make_classifier(model, feature_select=k_sel, random_state=random_state)
-        reg_est = make_regressor(random_state=random_state)
+        est = None if model == "auto" else make_candidate(model, p, feature_select=k_sel, random_state=random_state)
+        reg_est = regressor_for(p, random_state=random_state)
         name = model
         source = "named by the user" if model != "auto" else None
     sets = _check_sets(sensor_sets)
@@ -628,14 +632,14 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
             comp = compare_candidates(p, CANDIDATES, folds, feature_select=k_sel, random_state=random_state,
                                       n_jobs=n_jobs, progress=progress)
             name = best_candidate(comp["figures"])
-            est = make_classifier(name, feature_select=k_sel, random_state=random_state)
+            est = make_candidate(name, p, feature_select=k_sel, random_state=random_state)
             oof = comp["oof"][name]
             rep["candidates"] = {n: f.get("balanced_accuracy_mean") for n, f in comp["figures"].items()}
             rep["model"] = name
             rep["model_source"] = ("auto: the best of " + ", ".join(CANDIDATES) + " on these same folds, so its "
                                    "figure is slightly optimistic; name a model for an unbiased figure")
         else:
-            oof = _cv.oof_proba(est, X, p.y, folds, K, n_jobs=n_jobs)
+            oof = _cv.oof_proba(est, X, _cv.fit_target(est, p), folds, K, n_jobs=n_jobs)
         pred = oof.argmax(axis=1)
         rep.update(_cv.full_report(p.y, pred, p.classes))
         rep["per_file"] = _cv.file_report(p.y, oof, p.groups, p.classes)
@@ -646,8 +650,9 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
         notes.append("balanced_accuracy, macro_f1, per_class and confusion_matrix pool the out-of-fold "
                      "predictions of all folds; balanced_accuracy_folds gives each fold's figure")
         ecc = _regression_target(p)
-        if ecc is not None and reg_est is not None:
-            rp = _cv.oof_regression(reg_est, X, ecc, folds, n_jobs=n_jobs)
+        reg_target = _cv.regression_target(reg_est, p) if reg_est is not None else None
+        if ecc is not None and reg_target is not None:
+            rp = _cv.oof_regression(reg_est, X, reg_target, folds, n_jobs=n_jobs)
             ok = np.isfinite(rp) & np.isfinite(ecc)
             if ok.any():
                 rep["mae_um"] = float(np.mean(np.abs(rp[ok] - ecc[ok])))
@@ -665,7 +670,7 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
 
     if problem is None or allow_window_split:
         wf = _cv.window_folds(p.y, n_splits=n_splits, random_state=random_state)
-        lp = _cv.oof_proba(est, X, p.y, wf, K, n_jobs=n_jobs).argmax(axis=1)
+        lp = _cv.oof_proba(est, X, _cv.fit_target(est, p), wf, K, n_jobs=n_jobs).argmax(axis=1)
         s = _cv.scores(p.y, lp)
         rep.update({"leaky_balanced_accuracy": s["balanced_accuracy"], "leaky_macro_f1": s["macro_f1"],
                     "leaky": True,

@@ -86,6 +86,10 @@ ALLOWED_TYPES = frozenset({
     "sklearn._loss._loss.CyHalfSquaredError",
     "sklearn._loss.link.IdentityLink", "sklearn._loss.link.LogitLink", "sklearn._loss.link.MultinomialLogit",
     "sklearn._loss.link.Interval",
+    # the pattern estimator (_patterns.py): a ridge per part inside a pipeline
+    "planetvib.detect._patterns.PatternClassifier",
+    "planetvib.detect._patterns.PatternRegressor",
+    "sklearn.linear_model._ridge.RidgeCV",
     # SVM with temperature-scaled probabilities
     "sklearn.svm._classes.SVC",
     "sklearn.calibration.CalibratedClassifierCV",

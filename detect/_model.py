@@ -21,6 +21,7 @@ from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
 from ._domain import domain_card, file_verdict, fit_domain, speed_check, speed_domain, window_checks
 from ._files import CARD_VERSION, FORMAT, card_path, load_bundle, sha256
+from ._patterns import PATTERN_LABELS, PatternRegressor, class_edges
 from ._sensors import missing_features_error, sensor_columns, sensor_needs
 from ._speed import run_speeds
 from ._table import FEATURE_RULE, MEASURED_SPEED, Prepared, as_matrix, finite_or_nan, prepare, training_summary
@@ -343,14 +344,40 @@ def _check_select(feature_select, n_features: int) -> int | None:
     return int(feature_select)
 
 
+def patterns_problem(p: Prepared) -> str | None:
+    """Why the pattern estimator cannot be fitted on ``p`` (None when it can)."""
+    if class_edges(p.classes, p.bins) is None:
+        return "needs a severity target binned from eccentricity_um (µm)"
+    if p.patterns is None or not np.isfinite(p.patterns).all(axis=1).any():
+        return ("needs the pattern labels of simulated runs (" + ", ".join(PATTERN_LABELS)
+                + "); this table has none")
+    return None
+
+
+def make_candidate(name: str, p: Prepared, *, feature_select, random_state):
+    """:func:`make_classifier` for the table ``p`` (the pattern estimator takes the bins of its classes)."""
+    if name == "patterns":
+        problem = patterns_problem(p)
+        if problem is not None:
+            raise ConfigError("model", name, "a table the pattern estimator can learn from", hint=problem)
+    return make_classifier(name, feature_select=feature_select, random_state=random_state,
+                           class_edges_um=class_edges(p.classes, p.bins) if name == "patterns" else None)
+
+
 def compare_candidates(p: Prepared, names, folds, *, feature_select, random_state, n_jobs, progress) -> dict:
     """Grouped out-of-fold figures of each named candidate: {"figures": {name: {...}}, "oof": {name: proba}}."""
     out, oof = {}, {}
     for name in names:
         t = time.perf_counter()
-        est = make_classifier(name, feature_select=feature_select, random_state=random_state)
+        if name == "patterns" and patterns_problem(p) is not None:
+            out[name] = {"error": patterns_problem(p), "seconds": 0.0}
+            if progress:
+                print(f"[planetvib train] {name}: left out ({out[name]['error']})", file=sys.stderr, flush=True)
+            continue
+        est = make_candidate(name, p, feature_select=feature_select, random_state=random_state)
         try:
-            proba = _cv.oof_proba(est, finite_or_nan(p.X), p.y, folds, len(p.classes), n_jobs=n_jobs)
+            proba = _cv.oof_proba(est, finite_or_nan(p.X), _cv.fit_target(est, p), folds, len(p.classes),
+                                  n_jobs=n_jobs)
         except ValueError as exc:
             # a candidate that cannot be fitted on these folds (e.g. the SVM's
             # internal calibration with too few rows per class) drops out of
@@ -379,6 +406,15 @@ def best_candidate(figures: dict) -> str:
         raise ModelError("no candidate model could be fitted on the grouped folds: "
                          + "; ".join(f"{n}: {f['error']}" for n, f in figures.items()))
     return max(ok, key=lambda n: (round(figures[n]["balanced_accuracy_mean"], 12), -CANDIDATES.index(n)))
+
+
+def regressor_for(p: Prepared, *, random_state: int = 0):
+    """The eccentricity regressor (µm) for ``p``: the pattern estimator when the table has its labels
+    (``_patterns.py``: measured MAE 2.45 µm against 3.5 µm of the gradient boosting on the same folds),
+    else the gradient-boosting regressor of ``_candidates.py``."""
+    if p.patterns is not None and np.isfinite(p.patterns).all(axis=1).sum() >= 2:
+        return PatternRegressor()
+    return make_regressor(random_state=random_state)
 
 
 def _regression_target(p: Prepared) -> np.ndarray | None:
@@ -430,10 +466,14 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
     group : str, optional
         The column that names the run or recording; default
         ``scenario_hash`` when present, else ``file``.
-    model : {"auto", "logreg", "rf", "hgb", "svm"}
-        ``"auto"`` compares the four candidates under the same grouped
-        folds and keeps the highest mean balanced accuracy; a name skips the
-        comparison (its grouped figures still go into the card).  When a
+    model : {"auto", "logreg", "rf", "hgb", "svm", "patterns"}
+        ``"auto"`` compares the candidates (:data:`CANDIDATES`) under the
+        same grouped folds and keeps the highest mean balanced accuracy; a
+        name skips the comparison (its grouped figures still go into the
+        card).  ``"patterns"`` is the severity bin of the eccentricity
+        estimated pattern by pattern (``_patterns.py``); it needs the
+        pattern labels of simulated runs and a severity binned from µm,
+        and leaves the comparison, saying why, on other tables.  When a
         class has fewer than two groups no comparison is possible: the named
         model, or ``"rf"`` for ``"auto"``, is trained and the card says why.
     bins : SeverityBins
@@ -475,7 +515,9 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
         any), ``trained_speeds_rad_s`` (the distinct speeds
         when at most 12, else None), ``selected_model``,
         ``selected_by``, ``feature_select``, ``pipeline``, ``cv``,
-        ``regressor``, ``domain`` and ``evaluation`` (None; put the dict of
+        ``regressor`` (its ``model`` is ``PatternRegressor`` when the table
+        has the pattern labels, else ``HistGradientBoostingRegressor``),
+        ``domain`` and ``evaluation`` (None; put the dict of
         :func:`~planetvib.detect.evaluate` there before saving to keep it).
 
     Raises
@@ -525,21 +567,23 @@ def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_stat
         cv_card.update({"reason": problem, "splitter": None, "n_splits": 0, "candidates": {}})
         warnings.warn(f"{problem}; training {chosen!r} without a grouped figure", stacklevel=3)
 
-    clf = make_classifier(chosen, feature_select=k_sel, random_state=random_state)
+    clf = make_candidate(chosen, p, feature_select=k_sel, random_state=random_state)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        clf.fit(Xc, p.y)
+        clf.fit(Xc, _cv.fit_target(clf, p))
 
     ecc = _regression_target(p)
     reg, reg_card = None, None
     if ecc is not None:
         known = np.isfinite(ecc)
-        reg = make_regressor(random_state=random_state)
-        reg_card = {"target": "eccentricity_um", "unit": "µm", "model": "HistGradientBoostingRegressor",
+        reg = regressor_for(p, random_state=random_state)
+        target = _cv.regression_target(reg, p)
+        reg_card = {"target": "eccentricity_um", "unit": "µm", "model": type(reg[-1] if hasattr(reg, "steps")
+                                                                              else reg).__name__,
                     "rows": int(known.sum()), "mae_um": None}
         if folds is not None:
             t = time.perf_counter()
-            pred = _cv.oof_regression(reg, Xc, ecc, folds, n_jobs=n_jobs)
+            pred = _cv.oof_regression(reg, Xc, target, folds, n_jobs=n_jobs)
             ok = np.isfinite(pred) & known
             reg_card["mae_um"] = float(np.mean(np.abs(pred[ok] - ecc[ok]))) if ok.any() else None
             reg_card["mae_um_folds"] = [float(np.mean(np.abs(pred[te][ok[te]] - ecc[te][ok[te]])))
@@ -547,7 +591,8 @@ def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_stat
             if progress:
                 print(f"[planetvib train] eccentricity regressor: MAE {reg_card['mae_um']:.2f} µm over "
                       f"{len(folds)} grouped folds ({time.perf_counter() - t:.1f} s)", file=sys.stderr, flush=True)
-        reg.fit(Xc[known], ecc[known])
+        fit_rows = known if target.ndim == 1 else np.isfinite(target).all(axis=1)
+        reg.fit(Xc[fit_rows], target[fit_rows])
         cv_card["regressor_mae_um"] = reg_card["mae_um"]
 
     domain = fit_domain(p.X, p.groups, random_state=random_state)

@@ -349,7 +349,7 @@ def _held_out(p: Prepared, plan: SpeedPlan, main: Arm, arms: dict[str, Arm] | No
     s_tr, s_te = _speeds_of(rs, p, tr), _speeds_of(rs, p, te)
     ext = _extrapolates(s_tr, s_te)
     folds = [(tr, te)]
-    main_proba = _cv.oof_proba(main.est, main.X, p.y, folds, K, n_jobs=n_jobs)
+    main_proba = _cv.oof_proba(main.est, main.X, _cv.fit_target(main.est, p), folds, K, n_jobs=n_jobs)
     entry: dict[str, Any] = {
         "band_rad_s": list(plan.band), "extrapolation": ext,
         "kind": "extrapolation" if ext else "interpolation",
@@ -371,7 +371,7 @@ def _held_out(p: Prepared, plan: SpeedPlan, main: Arm, arms: dict[str, Arm] | No
                 e.update({**_NO_FIGURES, "macro_f1": None, "confusion_matrix": None, "per_class": None,
                           "by_speed": [], "reason": arm.reason})
             else:
-                proba = main_proba if arm.same_as_main else _cv.oof_proba(arm.est, arm.X, p.y, folds, K,
+                proba = main_proba if arm.same_as_main else _cv.oof_proba(arm.est, arm.X, _cv.fit_target(arm.est, p), folds, K,
                                                                           n_jobs=n_jobs)
                 e.update({**_figures(p, proba, te), "by_speed": _by_speed(p, rs, proba, te), "reason": None})
             sets[name] = e
@@ -385,7 +385,7 @@ def _leave_out(p: Prepared, plan: SpeedPlan, main: Arm, arms: dict[str, Arm] | N
     probas: dict[str, np.ndarray] = {}
 
     def proba_of(arm: Arm) -> np.ndarray:
-        return _cv.oof_proba(arm.est, arm.X, p.y, plan.folds, K, n_jobs=n_jobs)
+        return _cv.oof_proba(arm.est, arm.X, _cv.fit_target(arm.est, p), plan.folds, K, n_jobs=n_jobs)
 
     main_proba = proba_of(main)
     for name, arm in (arms or {}).items():

@@ -22,6 +22,8 @@ from planetvib.errors import ConfigError, ModelError
 from planetvib.labels import DEFAULT_BINS, SeverityBins
 from planetvib.vocab import FEATURE_RULE
 
+from ._patterns import pattern_parts
+
 __all__ = ["FEATURE_RULE", "feature_columns", "label_columns"]
 
 #: A float target column with at most this many distinct values is taken as classes.
@@ -99,6 +101,7 @@ class Prepared:
     eccentricity_um: np.ndarray | None  # (n,) µm, NaN where unknown
     dropped: dict = field(default_factory=dict)
     measured_speed: np.ndarray | None = None   # (n,) rad/s of MEASURED_SPEED, NaN where unknown; None without it
+    patterns: np.ndarray | None = None   # (n, 2 S) µm, the pattern estimator's parts (_patterns.pattern_parts)
 
     @property
     def n_groups(self) -> int:
@@ -250,7 +253,8 @@ def prepare(df: pd.DataFrame, *, target: str, group: str | None, bins: SeverityB
     return Prepared(X=X, y=y, groups=groups.astype(np.int64), group_names=np.asarray(gnames, dtype=str),
                     classes=classes, feature_names=list(feature_names), target=target, target_source=source,
                     bins=bins_used, group_column=gcol, rows=df.loc[keep, lab_cols].reset_index(drop=True),
-                    eccentricity_um=ecc, dropped=dropped, measured_speed=measured)
+                    eccentricity_um=ecc, dropped=dropped, measured_speed=measured,
+                    patterns=pattern_parts(df.loc[keep]) if ecc is not None else None)
 
 
 def _values(rows: pd.DataFrame, col: str) -> list:

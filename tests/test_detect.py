@@ -219,6 +219,8 @@ def test_auto_compares_all_candidates_and_keeps_the_best():
     card = tm.card
     cands = card["cv"]["candidates"]
     assert list(cands) == list(CANDIDATES)
+    # this table has no pattern labels: the pattern estimator leaves the comparison and says why
+    assert "pattern labels" in cands.pop("patterns")["error"]
     best = max(cands.values(), key=lambda c: c["balanced_accuracy_mean"])["balanced_accuracy_mean"]
     assert cands[card["selected_model"]]["balanced_accuracy_mean"] == best
     assert card["selected_by"].startswith("highest mean grouped balanced accuracy")

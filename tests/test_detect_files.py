@@ -27,6 +27,13 @@ CLASSES = ("none", "mild", "moderate", "severe")
 LEVEL = {"none": 0.0, "mild": 20.0, "moderate": 50.0, "severe": 75.0}
 
 
+def pattern_labels(level_um: float) -> dict:
+    """The pattern labels of one set of three planets at ``level_um``, 36 % of the energy in phase."""
+    a = level_um * np.sqrt(3.0)
+    return {"planets": '["p1", "p2", "p3"]', "pattern_in_phase_um": json.dumps([0.6 * a]),
+            "pattern_sequential_um": json.dumps([0.8 * a])}
+
+
 def make_table(*, runs_per_class=3, windows=6, n_feat=10, loc=0.0, sep=2.0, seed=0, prefix="run") -> pd.DataFrame:
     """Runs x windows; features ~ N(loc, 1), the first three shifted by ``sep`` x class index."""
     rng = np.random.default_rng(seed)
@@ -38,7 +45,7 @@ def make_table(*, runs_per_class=3, windows=6, n_feat=10, loc=0.0, sep=2.0, seed
                 f = rng.normal(loc, 1.0, n_feat)
                 f[:3] += sep * ci
                 row = {"file": f"/rec/{h}.mcap", "window": w, "t_start_s": 0.25 * w, "scenario_hash": h,
-                       "eccentricity_um": LEVEL[cls], "severity": cls}
+                       "eccentricity_um": LEVEL[cls], "severity": cls, **pattern_labels(LEVEL[cls])}
                 row.update({f"ring2.ax.f{i:03d}": f[i] for i in range(n_feat)})
                 rows.append(row)
     return pd.DataFrame(rows)

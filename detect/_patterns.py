@@ -1,0 +1,285 @@
+"""The eccentricity estimated pattern by pattern: a detector that adds up what each sensor sees.
+
+The physics (``planetvib.sim.planet_set_patterns``; docs/design.md, "What
+a sensor can see"): the eccentricities of a set of ``N`` planets split into
+cyclic patterns ``D_k`` (a DFT over the planets), and Parseval's theorem
+gives ``sum_k |D_k|^2 / N = sum_n E_n^2`` whatever the phases.  The
+in-phase pattern (``k = 0``) is a transmission error: the shaft encoders see
+it (the ``te.*.p`` and ``te.*.p2`` lines follow it with a correlation of
+0.998 on the ds14 dataset below) and the ring accelerometer barely does.
+The sequential patterns (``k != 0``) are ring vibrations: the mesh sidebands
+of the accelerometers carry them.  So the planets' RMS eccentricity is
+
+    E_rms = sqrt( sum_s (a_s^2 + b_s^2) / n_planets ),
+
+with ``a_s`` and ``b_s`` the in-phase and the sequential amplitude of set
+``s`` (the labels ``pattern_in_phase_um`` and ``pattern_sequential_um`` of
+a simulated run, ``planetvib.sim.pattern_labels``).
+
+The estimator learns each of the ``2 S`` parts as a *linear* function of the
+standardised features (ridge regression, its penalty chosen per part by
+generalised cross-validation, ``sklearn.linear_model.RidgeCV``), and
+combines the parts as Parseval says: ``Ê = sqrt(sum_j max(p̂_j, 0)^2)``, the
+parts scaled by ``1 / sqrt(n_planets)`` in training.  Each part is close to
+linear in the line amplitudes of its own sensor; the norm, which no linear
+model can form and a flexible one would need many more runs to learn, is
+computed, not learned.  The severity class is the bin of ``Ê``
+(:class:`PatternClassifier`).
+
+Measured (``planetvib evaluate`` on ``planetvib generate --eccentricities-um
+0:80:10 --speeds 121,378 --seeds 16 --snr-db 20 --duration 2``, held-out
+dataset seeds, both sensor sets, window-level balanced accuracy at 121 /
+378 rad/s): learning the eccentricity directly with the same ridge gave
+0.932 / 0.970 (MAE 3.03 µm), the RBF SVM 0.897 / 0.913; the pattern
+estimate 0.957 / 0.973 (MAE 2.45 µm).  Learning each of the six patterns
+``|D_k|`` instead of the two sums per set gave 0.941 / 0.976: the split
+between the two sequential patterns of a set is what the sideband
+amplitudes (magnitudes of sums) do not determine, their sum they do.
+
+Probabilities: a Gaussian of width ``sigma_um_`` around ``Ê``, integrated
+over each class's bin.  ``sigma_um_`` is the RMS of ``Ê`` against the
+``eccentricity_um`` label on the training rows, an in-sample figure, so the
+probabilities are somewhat overconfident (as the SVM's, see
+``_candidates.py``); the class is their argmax, the bin of ``Ê`` whenever
+the bins are wider than ``sigma_um_``.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.special import ndtr
+from sklearn.base import BaseEstimator, ClassifierMixin, RegressorMixin
+from sklearn.feature_selection import SelectKBest, f_classif
+from sklearn.impute import SimpleImputer
+from sklearn.linear_model import RidgeCV
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+
+from planetvib import vocab
+from planetvib.errors import ConfigError
+
+__all__ = ["PATTERN_LABELS", "PatternRegressor", "PatternClassifier", "pattern_parts", "class_edges", "needs_parts"]
+
+#: The labels the pattern estimator learns from (``planetvib.sim.pattern_labels``).
+PATTERN_LABELS = (vocab.LABEL_PATTERN_IN_PHASE_UM, vocab.LABEL_PATTERN_SEQUENTIAL_UM)
+
+#: Ridge penalties tried by generalised cross-validation, per part (standardised features).
+ALPHAS = tuple(float(a) for a in np.logspace(-3, 4, 15))
+
+#: Smallest probability width, µm: a perfect in-sample fit must not give probabilities of exactly 0 and 1.
+MIN_SIGMA_UM = 0.5
+
+
+def _json_list(v):
+    if isinstance(v, str):
+        try:
+            v = json.loads(v)
+        except ValueError:
+            return None
+    if isinstance(v, (list, tuple, np.ndarray)):
+        try:
+            return [float(x) for x in v]
+        except (TypeError, ValueError):
+            return None
+    return None
+
+
+def pattern_parts(rows: pd.DataFrame) -> np.ndarray | None:
+    """The training target of the pattern estimator: (n, 2 S) µm, NaN where a row lacks the labels.
+
+    Columns: the in-phase amplitude of each planet set, then the sequential
+    one, each divided by ``sqrt(n_planets)`` (``n_planets`` the length of
+    the row's ``planets`` label), so that the root-sum-square of a row is
+    the planets' RMS eccentricity (module docstring).
+
+    Returns None when no row has both :data:`PATTERN_LABELS` (a user's
+    recordings, or a table made before the labels existed) or when the rows
+    disagree on the number of planet sets.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> rows = pd.DataFrame({"pattern_in_phase_um": ["[17.32, 0.0]"], "pattern_sequential_um": ["[0.0, 17.32]"],
+    ...                      "planets": ['["p1", "p2", "p3", "p4", "p5", "p6"]']})
+    >>> pattern_parts(rows).round(3).tolist()    # six planets at 10 µm: RMS sqrt(2 * 122.47) = 10 µm
+    [[7.071, 0.0, 0.0, 7.071]]
+    """
+    if not all(c in rows.columns for c in PATTERN_LABELS + (vocab.LABEL_PLANETS,)):
+        return None
+    parts, width = [], None
+    for a, b, pl in zip(rows[PATTERN_LABELS[0]], rows[PATTERN_LABELS[1]], rows[vocab.LABEL_PLANETS]):
+        a, b = _json_list(a), _json_list(b)
+        planets = pl if isinstance(pl, (list, tuple, np.ndarray)) else None
+        if planets is None and isinstance(pl, str):
+            try:
+                planets = json.loads(pl)
+            except ValueError:
+                planets = None
+        if a is None or b is None or len(a) != len(b) or not planets:
+            parts.append(None)
+            continue
+        if width is None:
+            width = 2 * len(a)
+        elif width != 2 * len(a):
+            return None
+        parts.append((np.array(a + b) / math.sqrt(len(planets))))
+    if width is None:
+        return None
+    out = np.full((len(parts), width), np.nan)
+    for i, v in enumerate(parts):
+        if v is not None:
+            out[i] = v
+    return out
+
+
+def class_edges(classes, bins) -> tuple[tuple[float, float], ...] | None:
+    """Each class's eccentricity interval ``[lo, hi)`` in µm from its severity bin, or None.
+
+    None when a class is not one of the bins' names (a target other than
+    binned severity).  The first bin reaches down to -inf and the last up
+    to +inf, so every estimate falls in one.
+    """
+    if bins is None:
+        return None
+    names = list(bins.names)
+    if any(c not in names for c in classes):
+        return None
+    out = []
+    for c in classes:
+        i = names.index(c)
+        lo = -math.inf if i == 0 else float(bins.edges_um[i])
+        hi = math.inf if i + 1 == len(names) else float(bins.edges_um[i + 1])
+        out.append((lo, hi))
+    return tuple(out)
+
+
+def _linear(feature_select: int | None = None, alphas=ALPHAS) -> Pipeline:
+    steps = [("impute", SimpleImputer(strategy="median", keep_empty_features=True)), ("scale", StandardScaler())]
+    if feature_select is not None:
+        steps.append(("select", SelectKBest(f_classif, k=int(feature_select))))
+    steps.append(("ridge", RidgeCV(alphas=alphas, alpha_per_target=True)))
+    return Pipeline(steps)
+
+
+class PatternRegressor(RegressorMixin, BaseEstimator):
+    """The planets' RMS eccentricity (µm) from each planet set's in-phase and sequential part.
+
+    ``fit(X, parts)`` takes the target of :func:`pattern_parts` (rows with a
+    NaN part are left out); ``predict(X)`` gives
+    ``sqrt(sum_j max(p̂_j, 0)^2)`` in µm (module docstring).
+
+    Parameters
+    ----------
+    alphas : tuple of float
+        Ridge penalties tried per part (generalised cross-validation).
+    """
+
+    def __init__(self, alphas=ALPHAS):
+        self.alphas = alphas
+
+    def fit(self, X, y):
+        return self._fit(X, y, None)
+
+    def _fit(self, X, parts, codes, feature_select=None):
+        parts = np.asarray(parts, dtype=float)
+        if parts.ndim != 2 or parts.shape[0] != len(X):
+            raise ConfigError("parts", getattr(parts, "shape", None),
+                              "an (n_rows, 2 * n_planet_sets) array of pattern parts (pattern_parts)")
+        known = np.isfinite(parts).all(axis=1)
+        if known.sum() < 2:
+            raise ValueError("the pattern estimator needs at least two rows with the pattern labels")
+        X = np.asarray(X, dtype=float)
+        if feature_select is not None:
+            feature_select = min(int(feature_select), X.shape[1])
+        self.linear_ = _linear(feature_select, self.alphas)
+        if feature_select is not None:
+            # the selection ranks features by the class codes (f_classif), the ridge learns the parts
+            pre = Pipeline(self.linear_.steps[:-1])
+            Z = pre.fit(X[known], codes[known]).transform(X[known])
+            self.linear_.steps[-1][1].fit(Z, parts[known])
+        else:
+            self.linear_.fit(X[known], parts[known])
+        self.n_parts_ = parts.shape[1]
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def predict_parts(self, X) -> np.ndarray:
+        """Each part's estimate (n, 2 S), µm, clipped at 0."""
+        return np.clip(self.linear_.predict(np.asarray(X, dtype=float)), 0.0, None).reshape(len(X), -1)
+
+    def predict(self, X) -> np.ndarray:
+        return np.sqrt(np.sum(self.predict_parts(X) ** 2, axis=1))
+
+
+class PatternClassifier(ClassifierMixin, BaseEstimator):
+    """The severity class as the bin of the pattern estimate :class:`PatternRegressor`.
+
+    ``fit(X, Y)`` takes ``Y`` of shape (n, 2 + 2 S): the class code, the
+    ``eccentricity_um`` label (µm, for the probability width) and the parts
+    of :func:`pattern_parts` (``planetvib.detect._cv.fit_target`` builds it).
+
+    Parameters
+    ----------
+    class_edges_um : tuple of (float, float)
+        Each class code's interval ``[lo, hi)`` in µm (:func:`class_edges`).
+    feature_select : int, optional
+        Keep the ``k`` features with the highest ANOVA F-value against the
+        classes before the ridge.
+    alphas : tuple of float
+        Ridge penalties tried per part.
+    """
+
+    def __init__(self, class_edges_um=(), feature_select=None, alphas=ALPHAS):
+        self.class_edges_um = class_edges_um
+        self.feature_select = feature_select
+        self.alphas = alphas
+
+    def fit(self, X, y):
+        Y = np.asarray(y, dtype=float)
+        if Y.ndim != 2 or Y.shape[1] < 4:
+            raise ConfigError("y", getattr(Y, "shape", None),
+                              "(n_rows, 2 + 2 * n_planet_sets): class codes, eccentricity_um and the pattern "
+                              "parts (planetvib.detect._cv.fit_target)")
+        codes = Y[:, 0].astype(np.int64)
+        if len(self.class_edges_um) <= codes.max():
+            raise ConfigError("class_edges_um", self.class_edges_um, f"an interval for each of the "
+                              f"{codes.max() + 1} class codes")
+        self.classes_ = np.unique(codes)
+        self.reg_ = PatternRegressor(alphas=self.alphas)._fit(X, Y[:, 2:], codes, self.feature_select)
+        est = self.reg_.predict(X)
+        ok = np.isfinite(Y[:, 1]) & np.isfinite(Y[:, 2:]).all(axis=1)
+        resid = est[ok] - Y[ok, 1]
+        self.sigma_um_ = float(max(np.sqrt(np.mean(resid ** 2)) if ok.any() else MIN_SIGMA_UM, MIN_SIGMA_UM))
+        self.n_features_in_ = self.reg_.n_features_in_
+        return self
+
+    def predict_proba(self, X) -> np.ndarray:
+        e = self.reg_.predict(X)[:, None]
+        lo = np.array([self.class_edges_um[c][0] for c in self.classes_])[None, :]
+        hi = np.array([self.class_edges_um[c][1] for c in self.classes_])[None, :]
+        p = ndtr((hi - e) / self.sigma_um_) - ndtr((lo - e) / self.sigma_um_)
+        s = p.sum(axis=1, keepdims=True)
+        # an estimate far outside the bins of the classes trained on: all mass to the nearest bin
+        far = ~(s[:, 0] > 0)
+        if far.any():
+            dist = np.maximum(np.maximum(lo - e[far], e[far] - hi), 0.0)
+            p[far] = 0.0
+            p[far, np.argmin(dist, axis=1)] = 1.0
+            s = p.sum(axis=1, keepdims=True)
+        return p / s
+
+    def predict(self, X) -> np.ndarray:
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+    def estimate_um(self, X) -> np.ndarray:
+        """The planets' RMS eccentricity estimate, µm."""
+        return self.reg_.predict(X)
+
+
+def needs_parts(est) -> bool:
+    """Whether ``est`` is fitted on the pattern parts rather than on the class codes or µm alone."""
+    return isinstance(est, (PatternClassifier, PatternRegressor))
+

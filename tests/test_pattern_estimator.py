@@ -1,0 +1,150 @@
+"""The pattern estimator (detect/_patterns.py) and the pattern labels it learns from (sim/_patterns.py).
+
+The labels split each planet set's eccentricity into its in-phase and its
+sequential part; Parseval makes the squares add up to the planets' sum of
+squared eccentricities, which these tests check on random draws.  The
+estimator learns each part linearly and combines them as a norm: on a
+synthetic problem where the total is fixed but its split between two
+sensors varies, it recovers the total while a ridge on the total cannot.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.linear_model import RidgeCV
+
+from planetvib import vocab
+from planetvib.detect import train
+from planetvib.detect._patterns import PatternClassifier, PatternRegressor, class_edges, pattern_parts
+from planetvib.errors import ConfigError
+from planetvib.labels import DEFAULT_BINS
+from planetvib.sim import pattern_labels, pattern_labels_of_run
+
+
+@given(e=st.lists(st.floats(0.0, 100.0), min_size=6, max_size=6),
+       ph=st.lists(st.floats(0.0, 360.0), min_size=6, max_size=6))
+@settings(max_examples=60, deadline=None)
+def test_pattern_labels_obey_parseval(paper_system, e, ph):
+    lab = pattern_labels(paper_system, np.array(e) * 1e-6, np.radians(ph))
+    parts = np.array(lab[vocab.LABEL_PATTERN_IN_PHASE_UM] + lab[vocab.LABEL_PATTERN_SEQUENTIAL_UM])
+    assert len(parts) == 4 and np.all(parts >= 0)
+    assert np.sum(parts ** 2) == pytest.approx(np.sum(np.square(e)), rel=1e-9, abs=1e-9)
+
+
+def test_an_in_phase_set_has_no_sequential_part(paper_system):
+    psi = np.array([paper_system.bodies[p].angle for p in paper_system.planets])
+    lab = pattern_labels(paper_system, np.full(6, 20e-6), psi + 0.3)     # same direction relative to each radial line
+    assert lab[vocab.LABEL_PATTERN_SEQUENTIAL_UM] == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert lab[vocab.LABEL_PATTERN_IN_PHASE_UM] == pytest.approx([20 * np.sqrt(3)] * 2, rel=1e-12)
+
+
+def test_a_simulated_run_carries_the_pattern_labels(short_runs, paper_system):
+    lab = short_runs[40.0].labels
+    again = pattern_labels(paper_system, np.array(lab["planet_eccentricity_um"]) * 1e-6,
+                           np.radians(lab["planet_phase_deg"]))
+    assert lab[vocab.LABEL_PATTERN_IN_PHASE_UM] == again[vocab.LABEL_PATTERN_IN_PHASE_UM]
+    assert lab[vocab.LABEL_PATTERN_SEQUENTIAL_UM] == again[vocab.LABEL_PATTERN_SEQUENTIAL_UM]
+
+
+def test_an_older_run_gets_them_back_from_its_planet_labels(short_runs):
+    lab = dict(short_runs[40.0].labels)
+    want = {k: lab.pop(k) for k in (vocab.LABEL_PATTERN_IN_PHASE_UM, vocab.LABEL_PATTERN_SEQUENTIAL_UM)}
+    lab["planets"] = json.dumps(lab["planets"])               # as a feature table stores it
+    back = pattern_labels_of_run(lab)
+    for k, v in want.items():
+        assert back[k] == pytest.approx(v, rel=1e-12)
+    assert pattern_labels_of_run({**lab, "preset": "no_such_preset"}) is None
+    assert pattern_labels_of_run({**lab, "planets": '["a", "b"]'}) is None
+    assert pattern_labels_of_run({"preset": "paper_compound"}) is None   # a user's recording
+
+
+def _parts_table(rows_parts, planets=3):
+    return pd.DataFrame({
+        "pattern_in_phase_um": [json.dumps(list(r[: len(r) // 2])) for r in rows_parts],
+        "pattern_sequential_um": [json.dumps(list(r[len(r) // 2:])) for r in rows_parts],
+        "planets": [json.dumps([f"p{i}" for i in range(planets)])] * len(rows_parts)})
+
+
+def test_pattern_parts_scale_to_the_rms_and_refuse_what_they_cannot_read():
+    t = _parts_table([[3.0, 4.0], [0.0, 0.0]])
+    np.testing.assert_allclose(pattern_parts(t), [[3 / np.sqrt(3), 4 / np.sqrt(3)], [0, 0]])
+    assert pattern_parts(t.drop(columns="planets")) is None
+    t.loc[1, "pattern_in_phase_um"] = "not json"
+    out = pattern_parts(t)
+    assert np.isnan(out[1]).all() and np.isfinite(out[0]).all()
+    mixed = pd.concat([_parts_table([[1.0, 2.0]]), _parts_table([[1.0, 2.0, 3.0, 4.0]])], ignore_index=True)
+    assert pattern_parts(mixed) is None
+
+
+def _split_problem(n=800, seed=0):
+    """A total of 10-80 µm split at random between two parts, each seen linearly by its own 'sensor'."""
+    rng = np.random.default_rng(seed)
+    total = rng.uniform(10.0, 80.0, n)
+    angle = rng.uniform(0.0, np.pi / 2, n)
+    parts = np.column_stack([total * np.cos(angle), total * np.sin(angle)])
+    X = np.column_stack([parts @ [[2.0, 0.0], [0.0, 0.5]], rng.normal(0, 1, (n, 8))])
+    X[:, :2] += rng.normal(0, 0.2, (n, 2))
+    return X, parts, total
+
+
+def test_the_norm_of_linear_parts_recovers_what_a_linear_total_cannot():
+    X, parts, total = _split_problem()
+    Xt, pt, tt = _split_problem(seed=1)
+    reg = PatternRegressor().fit(X, parts)
+    direct = RidgeCV().fit(X, total)
+    err_parts = np.mean(np.abs(reg.predict(Xt) - tt))
+    err_direct = np.mean(np.abs(direct.predict(Xt) - tt))
+    assert err_parts < 0.5
+    assert err_direct > 5 * err_parts
+
+
+def test_the_classifier_gives_the_bin_of_its_estimate_with_probabilities_that_sum_to_one():
+    X, parts, total = _split_problem()
+    classes = ["mild", "moderate", "severe"]
+    edges = class_edges(classes, DEFAULT_BINS)
+    assert edges == ((5.0, 35.0), (35.0, 65.0), (65.0, np.inf))     # mild starts at its bin edge
+    codes = np.array([classes.index(DEFAULT_BINS.classify(v)) for v in total])
+    clf = PatternClassifier(class_edges_um=edges).fit(X, np.column_stack([codes, total, parts]))
+    est = clf.estimate_um(X)
+    proba = clf.predict_proba(X)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    want = np.array([classes.index(DEFAULT_BINS.classify(v)) for v in est])
+    clear = np.abs(est[:, None] - np.array([35.0, 65.0])).min(axis=1) > 3 * clf.sigma_um_
+    np.testing.assert_array_equal(clf.predict(X)[clear], want[clear])
+    assert np.mean(clf.predict(X) == codes) > 0.97
+
+
+def test_an_estimate_outside_every_trained_bin_goes_to_the_nearest():
+    X, parts, total = _split_problem()
+    keep = total < 60                               # mild and moderate only
+    classes = ["none", "mild", "moderate", "severe"]
+    edges = class_edges(classes, DEFAULT_BINS)
+    codes = np.array([classes.index(DEFAULT_BINS.classify(v)) for v in total])
+    clf = PatternClassifier(class_edges_um=edges).fit(X[keep], np.column_stack([codes, total, parts])[keep])
+    assert list(clf.classes_) == [1, 2]
+    far = X[np.argmax(total)][None, :] * 3          # an estimate near 240 µm, in no trained bin
+    assert clf.predict(far)[0] == 2 and clf.predict_proba(far)[0].tolist() == [0.0, 1.0]
+
+
+def test_class_edges_need_binned_severity():
+    assert class_edges(["healthy", "faulty"], DEFAULT_BINS) is None
+    assert class_edges(["none", "mild"], None) is None
+
+
+def test_train_patterns_on_a_table_without_the_labels_names_them():
+    rng = np.random.default_rng(0)
+    rows = [{"scenario_hash": f"{lv}-{k}", "file": f"/rec/{lv}-{k}.mcap", "window": w, "eccentricity_um": lv,
+             "planets": '["p1", "p2", "p3"]', **{f"ring2.ax.f{i}": rng.normal(lv / 10.0 if i < 2 else 0.0)
+                                                 for i in range(5)}}
+            for lv in (0.0, 20.0, 50.0, 75.0) for k in range(3) for w in range(3)]
+    df = pd.DataFrame(rows)
+    with pytest.raises(ConfigError, match="pattern_in_phase_um"):
+        train(df, model="patterns")
+    tm = train(df, model="auto")
+    assert "pattern labels" in tm.card["cv"]["candidates"]["patterns"]["error"]
+    assert tm.card["selected_model"] != "patterns"
