@@ -266,7 +266,10 @@ def _extraction_options(args) -> dict:
 
 def _add_model_args(p) -> None:
     p.add_argument("--model", dest="model_arg", default="auto", metavar="NAME",
-                   help="auto (compare and keep the best), logreg, rf, hgb or svm (default auto)")
+                   help="auto (compare and keep the best), logreg, rf, hgb, svm, or patterns (the severity "
+                        "bin of the eccentricity estimated pattern by pattern: each planet set's in-phase part "
+                        "from the encoders, its sequential part from the accelerometers; needs a simulated "
+                        "dataset's pattern labels) (default auto)")
     p.add_argument("--target", default="severity",
                    help="label column to predict (default severity, binned from eccentricity_um)")
     p.add_argument("--group", help="column that identifies a run/recording (default scenario_hash, else file)")
@@ -591,7 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("features", metavar="FEATURES.parquet", help="a feature table")
     ev.add_argument("--model", dest="model_arg", default="auto", metavar="MODEL.skops|NAME",
                     help="a model file (its configuration is refitted per fold) or a candidate "
-                         "(auto, logreg, rf, hgb, svm; default auto)")
+                         "(auto, logreg, rf, hgb, svm, patterns; default auto)")
     ev.add_argument("--target", help="label column to predict (default: severity from eccentricity_um)")
     ev.add_argument("--group", help="column that identifies a run/recording (default scenario_hash, else file)")
     ev.add_argument("--bins", metavar="NAME:EDGE_UM,...", help="severity classes by lower edge in µm, "
@@ -1167,7 +1170,8 @@ def _cmd_train(args) -> int:
     if card.get("selected_by"):
         print(f"  selected by: {card['selected_by']}")
     print(f"  sensors: {card['sensors']}; needs " + "; ".join(
-        f"{kind} {', '.join(d.get('channels') or d.get('encoders'))}" for kind, d in card["sensor_needs"].items()))
+        f"{kind} {', '.join(d.get('channels') or d.get('encoders') or d.get('features') or [])}"
+        for kind, d in card["sensor_needs"].items()))
     rng = card.get("trained_speed_range_rad_s")
     if rng:
         listed = card.get("trained_speeds_rad_s")

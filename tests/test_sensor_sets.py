@@ -370,3 +370,16 @@ def test_cli_train_and_evaluate_by_sensor_set(tmp_path, capsys, table):
     rep = strict_json(out)
     assert rep["sensors"] == "accel" and rep["n_features"] == 3
     assert list(rep["sensor_sets"]) == ["accel", "encoders", "all"]
+
+
+def test_cli_train_names_the_shared_speed_feature_among_the_needs(tmp_path, capsys, table):
+    # a table from today's feature stage carries input.speed_rad_s, a feature of no sensor kind:
+    # the summary line once joined None for it (a TypeError after the model was trained)
+    t = table.copy()
+    t["input.speed_rad_s"] = t["speed_rad_s"] * (1.0 + 0.001 * np.arange(len(t)) % 3)
+    f = tmp_path / "t.parquet"
+    t.to_parquet(f)
+    code = main(["train", str(f), "--model", "logreg", "-o", str(tmp_path / "m.skops"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "shared input.speed_rad_s" in out and (tmp_path / "m.skops").is_file()
