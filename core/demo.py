@@ -73,13 +73,15 @@ def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = Fals
     log("      " + rep.summary().replace("\n", "\n      "))
 
     t = time.perf_counter()
-    log("[3/5] training (logistic regression, random forest, gradient boosting, SVM under grouped CV)")
+    log("[3/5] training (logistic regression, random forest, gradient boosting, SVM and the pattern estimator "
+        "under grouped CV)")
     tm = train(df, progress=False)
     tm.card["extraction"] = extraction
     model_path = folder / "model.skops"
     t_ev = time.perf_counter()
     log("[4/5] evaluating (grouped folds, held-out seeds, cross-speed, leaky split beside them)")
-    ev = evaluate(df, model=tm.card["selected_model"], report_dir=folder / "evaluation")
+    # the trained model's configuration, so the report says how train chose it (not "named by the user")
+    ev = evaluate(df, model=tm, report_dir=folder / "evaluation")
     tm.card["evaluation"] = {k: ev[k] for k in ("splitter", "balanced_accuracy", "macro_f1", "mae_um",
                                                 "leaky_balanced_accuracy", "cross_speed", "classes",
                                                 "confusion_matrix")}

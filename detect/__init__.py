@@ -20,12 +20,18 @@ The public API (DESIGN.md, "Model file"; issues 6 and 9):
   :func:`sensor_needs` — which features come from the accelerometers and
   which from the shaft encoders (issue 14); :class:`MissingSensorsError`,
   raised when a table lacks a sensor a model needs.
+* :class:`PatternClassifier`, :class:`PatternRegressor` — the eccentricity
+  estimated pattern by pattern (each planet set's in-phase part from the
+  encoders, its sequential part from the accelerometers, combined by
+  Parseval), the candidate ``"patterns"`` and the regressor of simulated
+  tables.
 """
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier
 from ._cv import grouped_folds
 from ._evaluate import evaluate, plot_confusion, plot_speed, report_markdown, write_report
 from ._files import ALLOWED_TYPES, CARD_VERSION, card_path
 from ._model import TrainedModel, scores_frame, train
+from ._patterns import PatternClassifier, PatternRegressor
 from ._sensors import SENSOR_SETS, MissingSensorsError, select_sensors, sensor_needs, sensor_of
 from ._table import FEATURE_RULE, feature_columns
 
@@ -36,4 +42,5 @@ __all__ = [
     "CARD_VERSION", "ALLOWED_TYPES", "card_path",
     "plot_confusion", "plot_speed", "report_markdown", "write_report",
     "SENSOR_SETS", "select_sensors", "sensor_of", "sensor_needs", "MissingSensorsError",
+    "PatternClassifier", "PatternRegressor",
 ]

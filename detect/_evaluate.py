@@ -550,8 +550,9 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         est = model.classifier
         reg_est = model.regressor
         name = card.get("selected_model", type(model.classifier[-1]).__name__)
-        source = ("the configuration of the given model: its pipeline is refitted in every fold on this table; "
-                  "the fitted model itself is not scored")
+        how = card.get("selected_by")
+        source = ("the configuration of the given model" + (f" (chosen by train: {how})" if how else "")
+                  + ": its pipeline is refitted in every fold on this table; the fitted model itself is not scored")
         if feature_select is not None:
             raise ConfigError("feature_select", feature_select, "None when model is a TrainedModel",
                               hint="the model's pipeline already fixes its feature selection")

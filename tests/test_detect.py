@@ -206,6 +206,7 @@ def test_evaluate_a_trained_model_refits_its_configuration():
     tm = train(df, model="logreg", n_splits=3)
     rep = evaluate(df, model=tm)
     assert rep["model"] == "logreg" and "refitted in every fold" in rep["model_source"]
+    assert "chosen by train: named by the user" in rep["model_source"]
     assert rep["classes"] == tm.classes
     again = evaluate(df, model="logreg", n_splits=3)
     assert rep["balanced_accuracy"] == pytest.approx(again["balanced_accuracy"])
@@ -226,6 +227,14 @@ def test_auto_compares_all_candidates_and_keeps_the_best():
     assert card["selected_by"].startswith("highest mean grouped balanced accuracy")
     assert len(cands["rf"]["balanced_accuracy_folds"]) == card["cv"]["n_splits"] == 3
     strict_json(json.dumps(card, allow_nan=False))
+
+
+def test_a_model_train_chose_is_reported_as_chosen_not_as_named(table):
+    # the demo evaluates the model train chose; its report once said "named by the user"
+    tm = train(make_table(runs_per_class=3, windows=3, n_feat=5))
+    rep = evaluate(make_table(runs_per_class=3, windows=3, n_feat=5), model=tm)
+    assert "chosen by train: highest mean grouped balanced accuracy" in rep["model_source"]
+    assert "named by the user" not in report_markdown(rep)
 
 
 def test_card_fields(table):
