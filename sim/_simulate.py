@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import math
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -446,6 +447,7 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     ecc, ph = planet_arrays(system, scenario)
     specs = encoder_specs(system, scenario)
     fs = scenario.sample_rate_hz
+    check_sample_rate(system, scenario)
     # the static deflection is both the start of the run and the point the
     # step is chosen at: solve it once
     q0 = static_equilibrium(system, input_speed=speed, load_torque=load)
@@ -481,6 +483,32 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     return Simulation(scenario=scenario, samples=samples, channels=channels, units=units, sample_rate=fs,
                       tacho=tacho, labels=labels, raw=raw, steps_per_sample=m, system=system,
                       encoders={tr.name: tr for tr in tracks}, encoder_wall_s=encoder_s)
+
+
+#: The sample rate a vibration analyser gives per hertz of usable bandwidth (its anti-alias filter's
+#: roll-off takes the rest up to Nyquist): the common analyser convention of fs = 2.56 x f_max.
+ANALYSER_RATIO = 2.56
+
+
+def check_sample_rate(system: System, scenario: Scenario) -> None:
+    """Refuse a sample rate at which no mesh line can exist; warn where the mesh line is in the roll-off.
+
+    Below twice the mesh frequency the mesh line aliases (Nyquist), so a
+    recording would hold no kinematic feature: a :class:`ConfigError` names
+    the rate and the smallest useful one.  Between 2 and
+    :data:`ANALYSER_RATIO` times it, one warning line says what is lost (the
+    mesh line above an analyser's usable band; its harmonics alias).
+    """
+    mesh = characteristic_frequencies(system, scenario.speed_rad_s)["mesh_hz"]
+    fs = scenario.sample_rate_hz
+    if fs < 2.0 * mesh:
+        raise ConfigError("sample_rate_hz", fs, f">= {ANALYSER_RATIO * mesh:.6g} Hz ({ANALYSER_RATIO:g} x the mesh "
+                          f"frequency, {mesh:.6g} Hz at {scenario.speed_rad_s:g} rad/s)",
+                          "below twice the mesh frequency the mesh line aliases and no kinematic feature exists")
+    if fs < ANALYSER_RATIO * mesh:
+        warnings.warn(f"the sample rate, {fs:g} Hz, is below {ANALYSER_RATIO:g} x the mesh frequency ({mesh:.6g} Hz at "
+                      f"{scenario.speed_rad_s:g} rad/s): the mesh line lies above an analyser's usable band and "
+                      "its harmonics alias", UserWarning, stacklevel=3)
 
 
 def encoder_specs(system: System, scenario: Scenario) -> list:

@@ -56,6 +56,7 @@ CASES = [
     (["simulate", "--transient", "-1", "-o", "r.mcap"], "--transient"),
     (["simulate", "--duration", "0", "-o", "r.mcap"], "--duration"),
     (["simulate", "--sample-rate", "10", "-o", "r.mcap"], "--sample-rate"),
+    (["simulate", "--sample-rate", "100", "-o", "r.mcap"], "--sample-rate: got 100.0, expected >= 2300.66 Hz"),
     (["simulate", "--snr-db", "nan", "-o", "r.mcap"], "--snr-db"),
     (["simulate", "--snr-db=-inf", "-o", "r.mcap"], "--snr-db: got -inf"),
     (["simulate", "--snr-db", "loud", "-o", "r.mcap"], "--snr-db"),

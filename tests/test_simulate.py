@@ -333,3 +333,12 @@ def test_recording_round_trip_and_mcap_ros2_decoder(tmp_path, short_runs):
                 topics=["/ring2/accel"]):
             blocks.append(np.asarray(msg.samples, np.float32).reshape(-1, msg.channel_count))
     np.testing.assert_array_equal(np.concatenate(blocks), rec.samples.astype(np.float32))
+
+
+def test_a_sample_rate_below_twice_the_mesh_frequency_is_refused_and_the_rolloff_warned(paper_system):
+    # 121 rad/s on the paper preset: mesh 898.7 Hz (characteristic_frequencies)
+    with pytest.raises(ConfigError, match=r"sample_rate_hz.*>= 2300.66 Hz .*898.695 Hz at 121 rad/s"):
+        simulate(Scenario(sample_rate_hz=100.0, duration_s=0.01), system=paper_system)
+    with pytest.warns(UserWarning, match=r"2000 Hz, is below 2.56 x the mesh frequency"):
+        sim = simulate(Scenario(sample_rate_hz=2000.0, duration_s=0.01, transient_s=0.0), system=paper_system)
+    assert sim.samples.shape[0] == 20
