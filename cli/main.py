@@ -1076,10 +1076,13 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
-def _nothing_readable(inputs, rep) -> ConfigError:
-    """Every input was skipped: one error that says why (the first file's reason)."""
+def _nothing_readable(inputs, rep, *, shown: bool = False) -> ConfigError:
+    """Every input was skipped: one error that says why (the first file's reason), or, when the
+    summary above has ``shown`` every reason, that points to it rather than repeating it."""
     hint = "every file was skipped"
-    if rep.skipped:
+    if shown:
+        hint += " (the reasons are above)"
+    elif rep.skipped:
         f, why = rep.skipped[0]
         hint += f"; {f}: {' '.join(str(why).split())}"
         if len(rep.skipped) > 1:
@@ -1105,7 +1108,7 @@ def _cmd_features(args) -> int:
     df.attrs["extraction"] = {k: v for k, v in _extraction_options(args).items()}
     print(_flags_in_text(rep.summary(), FLAGS["features"]))
     if rep.n_ok == 0:
-        raise _nothing_readable(args.inputs, rep)
+        raise _nothing_readable(args.inputs, rep, shown=True)
     save_features(df, out)
     shutil.rmtree(parts, ignore_errors=True)
     print(f"wrote {out}: {len(df)} windows x {sum(vocab.is_feature_column(c, df[c].dtype) for c in df.columns)} "

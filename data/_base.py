@@ -416,7 +416,7 @@ def missing_rate(path: Path, why: str) -> ConfigError:
         option_field("sample_rate"),
         None,
         f"the sample rate in Hz, because {path} {why}",
-        hint="pass sample_rate=HZ to the reader, --sample-rate HZ on the command line",
+        hint="give it: sample_rate=HZ",
     )
 
 

@@ -264,7 +264,7 @@ def _read_csv(path: Path, *, stacklevel: int, options: ReadOptions) -> Recording
         raise missing_rate(
             path,
             f"has no time column (none named {', '.join(TIME_COLUMN_NAMES)}; name one with "
-            f"time_column=, --time-column) and a CSV file does not record its sample rate",
+            f"time_column=) and a CSV file does not record its sample rate",
         )
     return build_recording(
         path,

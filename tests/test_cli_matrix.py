@@ -371,3 +371,15 @@ def test_full_disk_during_simulate_leaves_no_file_and_says_so(tmp_path):
     assert not out.exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     assert out_old.read_bytes() == b"previous output"
+
+
+def test_a_csv_without_a_rate_is_explained_once_with_flags_only(tmp_path, capsys):
+    # a new user once got a 400-character reason twice, with the API's sample_rate= beside the flag
+    code = main(["features", str(GFD_CSV), "-o", str(tmp_path / "f.parquet"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert code != 0
+    both = out + err
+    assert both.count("does not record its sample rate") == 1
+    assert "(give it: --sample-rate HZ)" in both and "--time-column" in both
+    assert "sample_rate=" not in both and "time_column=" not in both
+    assert "every file was skipped (the reasons are above)" in err and "Traceback" not in both
