@@ -348,6 +348,30 @@ def _read_features(path):
         raise ConfigError("FEATURES.parquet", str(p), "a parquet feature table", f"cannot read it: {exc}") from None
 
 
+def free_cores() -> tuple[int, str]:
+    """The worker processes a command uses by default, and how that number came about (for ``--help``).
+
+    The cores this process may run on (``os.sched_getaffinity``, else
+    ``os.cpu_count``) less the one-minute load average, rounded, and at least
+    one: on an idle 2-core machine 2, with another job running 1.
+    """
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:   # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):   # pragma: no cover - no load average here
+        load = 0.0
+    n = max(1, cores - int(round(load)))
+    return n, f"the free cores: {cores} cores less a load of {load:.1f}, here {n}"
+
+
+def _add_jobs(parser, what: str = "worker processes") -> None:
+    n, why = free_cores()
+    parser.add_argument("--jobs", type=_positive_int("--jobs"), default=n, help=f"{what} (default {why})")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="planetvib",
                 description="Vibration of planetary gear sets with eccentric planets: simulate, record to MCAP, "
@@ -471,7 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keep the preset's eccentricity directions (the paper's Fig. 5) instead of random phases")
     g.add_argument("--base-seed", type=int, default=0, help="seed of all draws (default 0)")
     _add_encoder_args(g)
-    g.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="local worker processes (default 1)")
+    _add_jobs(g, "local worker processes")
     g.add_argument("--scheduler", type=_scheduler_address, metavar="tcp://HOST:PORT",
                    help="run on a dask.distributed cluster")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -492,8 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "recording it never saw at a speed no training run had and score it; write "
                                     "report.md linking every output. About 5-10 minutes on 2 cores.")
     dm.add_argument("-o", "--output", default="demo", metavar="DIR", help="output folder (default ./demo)")
-    dm.add_argument("--jobs", type=_positive_int("--jobs"), default=max(1, min(2, os.cpu_count() or 1)),
-                    help="worker processes (default 2, or the cores there are)")
+    _add_jobs(dm)
     dm.add_argument("--quick", action="store_true", help="a much smaller dataset (a test of the pipeline)")
     dm.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -505,8 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "planetvib's.")
     rp.add_argument("-o", "--output", default="reproduce", metavar="DIR", help="output folder (default ./reproduce)")
     rp.add_argument("--quick", action="store_true", help="shorter runs: the same report in a few minutes")
-    rp.add_argument("--jobs", type=_positive_int("--jobs"), default=max(1, min(2, os.cpu_count() or 1)),
-                    help="worker processes (default: 2, or the cores there are)")
+    _add_jobs(rp)
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
 
     fe = sub.add_parser("features", help="extract condition features from recordings or datasets",
@@ -533,7 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a CSV with a 'file' column (path, base name or glob) and label columns")
     _add_extraction_args(fe)
     _add_read_args(fe)
-    fe.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="worker processes (default 1)")
+    _add_jobs(fe)
     fe.add_argument("--scheduler", type=_scheduler_address, metavar="tcp://HOST:PORT",
                     help="run on a dask.distributed cluster")
     fe.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -383,3 +383,15 @@ def test_a_csv_without_a_rate_is_explained_once_with_flags_only(tmp_path, capsys
     assert "(give it: --sample-rate HZ)" in both and "--time-column" in both
     assert "sample_rate=" not in both and "time_column=" not in both
     assert "every file was skipped (the reasons are above)" in err and "Traceback" not in both
+
+
+@pytest.mark.parametrize("command", ["generate", "features", "demo", "reproduce"])
+def test_jobs_default_to_the_free_cores_and_help_says_so(capsys, command):
+    from planetvib.cli.main import free_cores
+    n, why = free_cores()
+    assert n >= 1 and f"here {n}" in why
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    # (the load average may move between the two readings: the number itself is not compared)
+    assert re.search(r"\(default the free cores: \d+ cores less a load of [\d.]+, here [1-9]\d*\)", out)
