@@ -26,6 +26,8 @@ from planetvib._io import atomic_path, save_figure
 LEVELS_UM = tuple(float(x) for x in range(0, 90, 10))
 SPEEDS = (121.0, 378.0)
 CHANNELS = ("ring2.alpha_z", "ring2.ax")
+#: The unit of each channel, for the axes of the figures (sim/_sensor.py: SI).
+CHANNEL_UNITS = {"ring2.alpha_z": "rad/s²", "ring2.ax": "m/s²"}
 
 
 def _one(task):
@@ -167,7 +169,7 @@ def _figures(folder: Path, results: dict, df) -> None:
                 d = df[(df.speed_rad_s == speed) & (df.channel == ch)].sort_values("eccentricity_um")
                 ax.plot(d.eccentricity_um, d[stat], mk, label=f"{speed:g} rad/s")
             ax.set_xlabel("eccentricity of every planet (µm)")
-            ax.set_ylabel(f"{stat.upper()} of {ch}")
+            ax.set_ylabel(f"{stat.upper()} of {ch} ({CHANNEL_UNITS[ch]})")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
     fig.suptitle("As the paper's Figs. 7 and 8: statistics of ring 2 against eccentricity", fontsize=10)
@@ -193,7 +195,7 @@ def _figures(folder: Path, results: dict, df) -> None:
                     ax.axvline(h * fm + sgn * fc, color="tab:green", lw=0.5, ls="--")
                     for fp in fps.values():
                         ax.axvline(h * fm + sgn * fp, color="tab:purple", lw=0.5, ls=":")
-            ax.set_ylabel(f"{ch} amplitude")
+            ax.set_ylabel(f"{ch} amplitude ({CHANNEL_UNITS[ch]}, peak)")
             ax.grid(alpha=0.3, which="both")
             ax.legend(fontsize=7, loc="upper right")
         axes[-1, 0].set_xlabel(f"frequency (Hz): mesh {fm:.1f} Hz (black), ± carrier {fc:.2f} Hz (green), "
