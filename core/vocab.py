@@ -42,6 +42,7 @@ Examples
 """
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Container
 from typing import Any
@@ -62,6 +63,7 @@ __all__ = [
     "RUN_LABEL_KEYS", "DATASET_LABEL_KEYS", "MANIFEST_LABEL_KEYS", "MANIFEST_COLUMNS", "RESERVED_COLUMNS",
     "GROUP_COLUMNS", "member_hz_label", "planet_set_hz_label",
     "FEATURE_SEPARATOR", "LABEL_PREFIX", "FEATURE_RULE", "is_feature_name", "is_feature_column", "label_column",
+    "label_list",
 ]
 
 # ============================================================== defaults
@@ -392,6 +394,28 @@ def is_feature_column(name: Any, dtype: Any) -> bool:
         return False
     from pandas.api.types import is_bool_dtype, is_numeric_dtype
     return bool(is_numeric_dtype(dtype) and not is_bool_dtype(dtype))
+
+
+def label_list(value: Any) -> list | None:
+    """A list-valued label (``planets``, ``planet_eccentricity_um``, ...) as a list, or None.
+
+    A run's labels hold lists; a feature table or a manifest holds them as
+    JSON text.  Anything else (a number, a missing value, text that is not a
+    JSON list) gives None.
+
+    Examples
+    --------
+    >>> label_list('[1.5, 2.0]'), label_list(["p1", "p2"]), label_list("p1"), label_list(None)
+    ([1.5, 2.0], ['p1', 'p2'], None, None)
+    """
+    if isinstance(value, str):
+        try:
+            value = json.loads(value)
+        except ValueError:
+            return None
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "ndarray":
+        return list(value)
+    return None
 
 
 def label_column(name: Any, *, taken: Container[str] = ()) -> str:

@@ -45,7 +45,6 @@ the bins are wider than ``sigma_um_``.
 """
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -73,18 +72,12 @@ ALPHAS = tuple(float(a) for a in np.logspace(-3, 4, 15))
 MIN_SIGMA_UM = 0.5
 
 
-def _json_list(v):
-    if isinstance(v, str):
-        try:
-            v = json.loads(v)
-        except ValueError:
-            return None
-    if isinstance(v, (list, tuple, np.ndarray)):
-        try:
-            return [float(x) for x in v]
-        except (TypeError, ValueError):
-            return None
-    return None
+def _floats(v) -> list[float] | None:
+    v = vocab.label_list(v)
+    try:
+        return None if v is None else [float(x) for x in v]
+    except (TypeError, ValueError):
+        return None
 
 
 def pattern_parts(rows: pd.DataFrame) -> np.ndarray | None:
@@ -111,13 +104,7 @@ def pattern_parts(rows: pd.DataFrame) -> np.ndarray | None:
         return None
     parts, width = [], None
     for a, b, pl in zip(rows[PATTERN_LABELS[0]], rows[PATTERN_LABELS[1]], rows[vocab.LABEL_PLANETS]):
-        a, b = _json_list(a), _json_list(b)
-        planets = pl if isinstance(pl, (list, tuple, np.ndarray)) else None
-        if planets is None and isinstance(pl, str):
-            try:
-                planets = json.loads(pl)
-            except ValueError:
-                planets = None
+        a, b, planets = _floats(a), _floats(b), vocab.label_list(pl)
         if a is None or b is None or len(a) != len(b) or not planets:
             parts.append(None)
             continue

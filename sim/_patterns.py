@@ -152,18 +152,9 @@ def pattern_labels_of_run(labels) -> dict[str, list[float]] | None:
     (lists or their JSON text).  None when any is missing or does not fit
     the preset: a user's recording has no planets to split.
     """
-    import json
-
     from planetvib.sim._system import load_preset
 
-    def _list(v):
-        if isinstance(v, str):
-            try:
-                v = json.loads(v)
-            except ValueError:
-                return None
-        return list(v) if isinstance(v, (list, tuple, np.ndarray)) else None
-
+    _list = vocab.label_list
     try:
         preset = labels.get(vocab.LABEL_PRESET)
         planets = _list(labels.get(vocab.LABEL_PLANETS))
