@@ -549,7 +549,8 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         p = prepare(df, feature_names=names, drop_useless=False, **prepare_args)
         est = model.classifier
         reg_est = model.regressor
-        name = card.get("selected_model", type(model.classifier[-1]).__name__)
+        clf = model.classifier
+        name = card.get("selected_model") or type(clf[-1] if hasattr(clf, "steps") else clf).__name__
         how = card.get("selected_by")
         source = ("the configuration of the given model" + (f" (chosen by train: {how})" if how else "")
                   + ": its pipeline is refitted in every fold on this table; the fitted model itself is not scored")

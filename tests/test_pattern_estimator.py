@@ -148,3 +148,38 @@ def test_train_patterns_on_a_table_without_the_labels_names_them():
     tm = train(df, model="auto")
     assert "pattern labels" in tm.card["cv"]["candidates"]["patterns"]["error"]
     assert tm.card["selected_model"] != "patterns"
+
+
+def _labelled_table(runs_per_level=3, windows=3, seed=0):
+    """Runs at 0-80 µm, a random in-phase / sequential split per run; two features follow the two parts."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for lv in (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0):
+        for k in range(runs_per_level):
+            a = rng.uniform(0, np.pi / 2)
+            tot = lv * np.sqrt(3.0)                          # one set of three planets at lv µm
+            inp, seq = tot * np.cos(a), tot * np.sin(a)
+            for w in range(windows):
+                rows.append({"scenario_hash": f"{lv}-{k}", "file": f"/rec/{lv}-{k}.mcap", "window": w,
+                             "eccentricity_um": lv, "planets": '["p1", "p2", "p3"]', "dataset_seed": k,
+                             "pattern_in_phase_um": json.dumps([inp]), "pattern_sequential_um": json.dumps([seq]),
+                             "te.ring1-sun.p": 2.0 * inp + rng.normal(0, 0.5),
+                             "ring2.ax.mesh1.sb-1p": 0.5 * seq + rng.normal(0, 0.2),
+                             "ring2.ax.rms": rng.normal(0, 1)})
+    return pd.DataFrame(rows)
+
+
+def test_a_pattern_model_trains_evaluates_saves_and_scores(tmp_path):
+    from planetvib.detect import TrainedModel, evaluate
+    df = _labelled_table()
+    tm = train(df, model="patterns")
+    assert tm.card["selected_model"] == "patterns" and tm.card["regressor"]["model"] == "PatternRegressor"
+    rep = evaluate(df, model=tm)             # a TrainedModel's configuration (the demo's path)
+    assert rep["model"] == "patterns" and rep["balanced_accuracy"] > 0.9 and rep["mae_um"] < 3.0
+    tm.save(tmp_path / "m.skops")
+    back = TrainedModel.from_file(tmp_path / "m.skops")
+    got = back.score_files(df)
+    assert got == tm.score_files(df)
+    est = {r["file"]: r["eccentricity_um"] for r in got}
+    truth = df.groupby("file")["eccentricity_um"].first()
+    assert np.mean([abs(est[f] - truth[f]) for f in truth.index]) < 3.0
