@@ -9,6 +9,12 @@ SVM) and is left out before trees.
 
 Choices that keep the grouped figures honest:
 
+* The histogram gradient boosting gets its features as quantile-bin codes
+  (``KBinsDiscretizer(n_bins=255, strategy="quantile")``, unweighted):
+  with ``class_weight="balanced"``, scikit-learn 1.9 bins each feature by
+  *weighted* percentiles, one Python call per threshold, which took 55 of
+  the 59 s of one fit on the demo's 431 windows x 647 features (3.2 s with
+  the codes; the trees split on the same 255 quantiles, only unweighted).
 * ``HistGradientBoostingClassifier(early_stopping=False)``: its automatic
   early stopping (on for more than 10 000 rows) would hold out a
   *window-random* validation set, i.e. choose the number of trees on windows
@@ -37,7 +43,7 @@ from sklearn.feature_selection import SelectKBest, f_classif
 from sklearn.impute import SimpleImputer
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import Pipeline
-from sklearn.preprocessing import StandardScaler
+from sklearn.preprocessing import KBinsDiscretizer, StandardScaler
 from sklearn.svm import SVC
 
 from planetvib.errors import ConfigError
@@ -107,6 +113,9 @@ def make_classifier(name: str, *, feature_select: int | None = None, random_stat
         steps.append(("scale", StandardScaler()))
     if feature_select is not None:
         steps.append(("select", SelectKBest(f_classif, k=int(feature_select))))
+    if name == "hgb":
+        steps.append(("bin", KBinsDiscretizer(n_bins=255, encode="ordinal", strategy="quantile",
+                                              quantile_method="averaged_inverted_cdf")))
     if name == "logreg":
         clf = LogisticRegression(C=1.0, class_weight="balanced", max_iter=5000)
     elif name == "rf":
