@@ -1128,7 +1128,12 @@ def _cmd_features(args) -> int:
                             labels=args.labels, read_options=_read_options(args), checkpoint=parts, **opts)
     # what scoring must do again to get the same features
     df.attrs["extraction"] = {k: v for k, v in _extraction_options(args).items()}
-    print(_flags_in_text(rep.summary(), FLAGS["features"]))
+    summary = _flags_in_text(rep.summary(), FLAGS["features"])
+    if rep.n_ok == 0 and len(rep.skipped) == 1:
+        # one file, skipped: its reason goes into the error line alone, not twice
+        print(summary.splitlines()[0])
+        raise _nothing_readable(args.inputs, rep)
+    print(summary)
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep, shown=True)
     save_features(df, out)

@@ -382,7 +382,7 @@ def test_a_csv_without_a_rate_is_explained_once_with_flags_only(tmp_path, capsys
     assert both.count("does not record its sample rate") == 1
     assert "(give it: --sample-rate HZ)" in both and "--time-column" in both
     assert "sample_rate=" not in both and "time_column=" not in both
-    assert "every file was skipped (the reasons are above)" in err and "Traceback" not in both
+    assert "every file was skipped" in err and "Traceback" not in both
 
 
 @pytest.mark.parametrize("command", ["generate", "features", "demo", "reproduce"])
@@ -395,3 +395,12 @@ def test_jobs_default_to_the_free_cores_and_help_says_so(capsys, command):
     out = " ".join(capsys.readouterr().out.split())
     # (the load average may move between the two readings: the number itself is not compared)
     assert re.search(r"\(default the free cores: \d+ cores less a load of [\d.]+, here [1-9]\d*\)", out)
+
+
+def test_several_unreadable_files_are_each_explained_once_above_the_error(tmp_path, capsys):
+    code = main(["features", str(GFD_CSV), str(GFD_CSV.with_name("b30hz0.csv.gz")), "-o",
+                 str(tmp_path / "f.parquet"), "--quiet"])
+    out, err = capsys.readouterr()
+    assert code != 0
+    assert (out + err).count("does not record its sample rate") == 2
+    assert "every file was skipped (the reasons are above)" in err

@@ -427,7 +427,7 @@ def test_imu_zero_stamps_fall_back_to_log_time(tmp_path):
 def test_imu_single_message_needs_a_rate(tmp_path):
     messages, _, _ = _imu_run(1)
     path = _write_imu(tmp_path / "one.mcap", {"/imu": messages})
-    with pytest.raises(ConfigError, match=r"sample rate.*--sample-rate"):
+    with pytest.raises(ConfigError, match=r"sample rate.*give it: sample_rate=HZ"):
         read_recording(path)
     assert read_recording(path, sample_rate=FS).n_samples == 1
 
@@ -510,7 +510,7 @@ def test_csv_jittery_time_column_is_an_error(tmp_path):
 def test_csv_needs_a_sample_rate(tmp_path):
     path = tmp_path / "plain.csv"
     path.write_text(_csv_text(["a", "b"], _sines(10, 100.0)))
-    with pytest.raises(ConfigError, match=r"sample rate.*has no time column.*--sample-rate"):
+    with pytest.raises(ConfigError, match=r"sample rate.*has no time column.*give it: sample_rate=HZ"):
         read_recording(path)
     with pytest.raises(ConfigError, match="--sample-rate"):
         read_csv_recording(path)
@@ -569,7 +569,7 @@ def test_csv_edge_rows(tmp_path):
     )
     single = tmp_path / "single.csv"
     single.write_text("t,x\n0.5,1\n")
-    with pytest.raises(ConfigError, match=r"sample rate.*single data row.*--sample-rate"):
+    with pytest.raises(ConfigError, match=r"sample rate.*single data row.*give it: sample_rate=HZ"):
         read_recording(single)
     rec = read_recording(single, sample_rate=10.0)
     assert rec.n_samples == 1 and rec.start_ns == 500_000_000
@@ -627,7 +627,7 @@ def test_csv_round_trip_any_shape(tmp_path_factory, data, shape, header):
 @pytest.mark.parametrize(("name", "rows"), [("h30hz0.csv.gz", 88_832), ("b30hz0.csv.gz", 88_320)])
 def test_gfd_files(name, rows):
     path = GFD / name
-    with pytest.raises(ConfigError, match=rf"sample rate.*{re.escape(name)}.*--sample-rate"):
+    with pytest.raises(ConfigError, match=rf"sample rate.*{re.escape(name)}.*give it: sample_rate=HZ"):
         read_recording(path)
     rec = read_recording(path, sample_rate=2560.0, speed_rad_s=2 * math.pi * 30)
     assert rec.samples.shape == (rows, 4) and rec.channels == ["a1", "a2", "a3", "a4"]
@@ -697,7 +697,7 @@ def test_mat_variable_choice_and_missing_rate(tmp_path):
     scipy.io.savemat(path, {"de": x[:, 0], "fe": x[:, 1], "rpm": 1797})
     with pytest.raises(ConfigError, match=r"variable \(--variable\): got None, expected one of .*de \(.*fe \("):
         read_recording(path, sample_rate=100.0)
-    with pytest.raises(ConfigError, match=r"sample rate.*no scalar variable.*--sample-rate"):
+    with pytest.raises(ConfigError, match=r"sample rate.*no scalar variable.*give it: sample_rate=HZ"):
         read_recording(path, variable="fe")
     rec = read_mat_recording(path, variable="fe", sample_rate=100.0)
     np.testing.assert_array_equal(rec.samples[:, 0], x[:, 1])
@@ -760,7 +760,7 @@ def test_npy_sines_and_refusals(tmp_path):
     np.save(path, x)
     rec = read_npy_recording(path, sample_rate=1000.0, channels={"ring2.ax": "ch0"})
     assert _amplitude(rec.samples[:, 0]) == pytest.approx(2.0, rel=1e-9)
-    with pytest.raises(ConfigError, match=r"sample rate.*\.npy array.*--sample-rate"):
+    with pytest.raises(ConfigError, match=r"sample rate.*\.npy array.*give it: sample_rate=HZ"):
         read_recording(path)
     pickled = tmp_path / "objects.npy"
     np.save(pickled, np.array([{"a": 1}, None], dtype=object), allow_pickle=True)
