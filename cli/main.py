@@ -1015,6 +1015,9 @@ def _print_dataset(d: dict) -> None:
     for k, v in d["per_class_speed"].items():
         print(f"    {k:<28} " + ", ".join(f"{s}={n}" for s, n in v.items()))
     _print_speed_histogram(d.get("speed_histogram"))
+    if d.get("done_not_in_manifest"):
+        print(f"  {d['done_not_in_manifest']} of the done runs are recorded on disk but not yet in the manifest "
+              "(a generate was stopped); 'planetvib generate --resume' records them")
     if d["missing_files"]:
         print(f"  MISSING files of done runs: {len(d['missing_files'])} (e.g. {d['missing_files'][0]})")
     for r in d["failed_runs"][:5]:

@@ -630,6 +630,7 @@ def dataset_summary(folder) -> dict:
     folder = Path(folder)
     df = read_manifest(folder)
     spec_json = json.loads((folder / SPEC_FILE).read_text()) if (folder / SPEC_FILE).is_file() else None
+    df, on_disk = _with_recordings_on_disk(folder, df)
     status = df[vocab.MANIFEST_STATUS]
     done = df[status == "done"]
     out = {"folder": str(folder), "runs": int(len(df)), "done": int(len(done)),
@@ -658,4 +659,36 @@ def dataset_summary(folder) -> dict:
     if spec_json is not None:
         out["spec"] = spec_json
     out["failed_runs"] = df.loc[status == "failed", [vocab.MANIFEST_RUN_ID, vocab.MANIFEST_ERROR]].to_dict("records")
+    out["done_not_in_manifest"] = on_disk
     return out
+
+
+def _with_recordings_on_disk(folder: Path, df: pd.DataFrame) -> tuple[pd.DataFrame, int]:
+    """The manifest with every run whose complete recording is on disk counted as done, and how many
+    the manifest did not know.
+
+    A killed ``generate`` writes its manifest only every few seconds, so a run
+    can be finished on disk and still "pending" there; ``--resume`` trusts the
+    recording (``_is_done``: it exists, reads and carries the run's scenario
+    hash), and so does this, so that ``inspect`` and ``--resume`` tell the
+    same truth.
+    """
+    from planetvib.data._recording import read_labels
+    df = df.copy()
+    n = 0
+    for i, r in df[df[vocab.MANIFEST_STATUS] != "done"].iterrows():
+        path = folder / RUNS_DIR / f"{r[vocab.MANIFEST_RUN_ID]}.mcap"
+        if not path.is_file():
+            continue
+        try:
+            lab = read_labels(path)
+        except (RecordingError, OSError):
+            continue
+        if lab.get(vocab.LABEL_SCENARIO_HASH) != r[vocab.MANIFEST_RUN_ID]:
+            continue
+        df.loc[i, vocab.MANIFEST_STATUS] = "done"
+        df.loc[i, vocab.MANIFEST_BYTES] = path.stat().st_size
+        if vocab.LABEL_DURATION_S in lab:
+            df.loc[i, vocab.LABEL_DURATION_S] = lab[vocab.LABEL_DURATION_S]
+        n += 1
+    return df, n

@@ -222,3 +222,23 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     with pytest.raises(ConfigError, match="^scheduler: "):
         generate_dataset(tmp_path / "x", DatasetSpec(**{**TINY, "seeds": 1}), progress=False,
                          scheduler="tcp://127.0.0.1:9")
+
+
+def test_inspect_and_resume_read_the_same_truth_after_a_stopped_generate(tmp_path, capsys):
+    # a generate killed between two manifest writes leaves finished runs "pending" in the manifest:
+    # inspect once said "11 done, 9 pending" while --resume found 14 done; both trust the recordings now
+    from planetvib.cli.main import main
+    from planetvib.data._dataset import write_manifest
+    folder = tmp_path / "ds"
+    generate_dataset(folder, DatasetSpec(**TINY), progress=False)
+    man = read_manifest(folder)
+    man.loc[man.index[:3], "status"] = "pending"         # as the last manifest write before the kill saw them
+    (folder / "runs" / f"{man['run_id'].iloc[2]}.mcap").unlink()   # one of them never finished
+    write_manifest(folder, man.to_dict("records"))
+    summary = dataset_summary(folder)
+    assert (summary["done"], summary["pending"], summary["done_not_in_manifest"]) == (3, 1, 2)
+    assert main(["inspect", str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "4 runs, 3 done, 1 pending" in out and "2 of the done runs are recorded on disk" in out
+    rep = generate_dataset(folder, None, progress=False)
+    assert rep.already_done == summary["done"] and rep.generated == 1
