@@ -410,7 +410,8 @@ def best_candidate(figures: dict) -> str:
 
 def regressor_for(p: Prepared, *, random_state: int = 0):
     """The eccentricity regressor (µm) for ``p``: the pattern estimator when the table has its labels
-    (``_patterns.py``: measured MAE 2.45 µm against 3.5 µm of the gradient boosting on the same folds),
+    (``_patterns.py``: MAE 2.45 µm on the held-out seeds of the 288-run dataset named there, where the
+    gradient boosting gave 3.1 µm),
     else the gradient-boosting regressor of ``_candidates.py``."""
     if p.patterns is not None and np.isfinite(p.patterns).all(axis=1).sum() >= 2:
         return PatternRegressor()
