@@ -259,10 +259,10 @@ def _report(folder: Path, s: dict, ev: dict) -> None:
           for k, v in f["sensor_visibility"].items()]
     sets = s.get("sensor_sets") or {}
     if sets:
-        names = {"accel": "accelerometers", "encoders": "encoders", "all": "both"}
+        from planetvib.detect import SET_HEADS
         L += ["", "### Held-out seeds by sensor set", "",
               "| sensor set | balanced accuracy (windows) | file verdicts | MAE (µm) |", "|---|---|---|---|"]
-        L += [f"| {names.get(k, k)} | {_num(v.get('balanced_accuracy'))} | "
+        L += [f"| {SET_HEADS.get(k, k)} | {_num(v.get('balanced_accuracy'))} | "
               f"{_num(v.get('file_balanced_accuracy'))} | {_num(v.get('mae_um'), 1)} |" for k, v in sets.items()]
     L += ["",
           "## Times (s)", "", "| step | s |", "|---|---|"]

@@ -32,7 +32,7 @@ from ._evaluate import evaluate, plot_confusion, plot_speed, report_markdown, wr
 from ._files import ALLOWED_TYPES, CARD_VERSION, card_path
 from ._model import TrainedModel, scores_frame, train
 from ._patterns import PatternClassifier, PatternRegressor
-from ._sensors import SENSOR_SETS, MissingSensorsError, select_sensors, sensor_needs, sensor_of
+from ._sensors import SENSOR_SETS, SET_HEADS, MissingSensorsError, select_sensors, sensor_needs, sensor_of
 from ._table import FEATURE_RULE, feature_columns
 
 __all__ = [
@@ -41,6 +41,6 @@ __all__ = [
     "CANDIDATES", "DEFAULT_MODEL", "make_classifier",
     "CARD_VERSION", "ALLOWED_TYPES", "card_path",
     "plot_confusion", "plot_speed", "report_markdown", "write_report",
-    "SENSOR_SETS", "select_sensors", "sensor_of", "sensor_needs", "MissingSensorsError",
+    "SENSOR_SETS", "SET_HEADS", "select_sensors", "sensor_of", "sensor_needs", "MissingSensorsError",
     "PatternClassifier", "PatternRegressor",
 ]

@@ -68,6 +68,8 @@ SPEED_RANGE_TOLERANCE = 0.05
 SPEED_TOLERANCE = 0.02
 #: The card lists the trained speeds when there are at most this many distinct ones (to 0.1 rad/s).
 MAX_LISTED_SPEEDS = 12
+#: Run speeds that round to the same multiple of this (rad/s) count as one speed.
+SPEED_RESOLUTION_RAD_S = 0.1
 
 
 def _held_out_scores(X: np.ndarray, groups, *, random_state: int) -> np.ndarray | None:
@@ -192,6 +194,11 @@ def range_text(lo: float, hi: float) -> str:
     return a if a == b else f"{a}-{b}"
 
 
+def distinct_speeds(v) -> list[float]:
+    """The distinct speeds of ``v`` (rad/s) to :data:`SPEED_RESOLUTION_RAD_S` (0.1 rad/s), increasing."""
+    return sorted({round(float(x), 1) for x in v})
+
+
 def speed_domain(run_speeds: np.ndarray, source: str) -> dict | None:
     """The trained speeds, from the training runs' speeds (rad/s, NaN unknown); None without any.
 
@@ -206,7 +213,7 @@ def speed_domain(run_speeds: np.ndarray, source: str) -> dict | None:
     s = s[np.isfinite(s)]
     if not len(s):
         return None
-    distinct = sorted({round(float(v), 1) for v in s})
+    distinct = distinct_speeds(s)
     return {"range_rad_s": [float(s.min()), float(s.max())],
             "speeds_rad_s": distinct if len(distinct) <= MAX_LISTED_SPEEDS else None,
             "n_runs": int(len(s)), "source": source}

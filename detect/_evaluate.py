@@ -21,12 +21,11 @@ from planetvib.labels import DEFAULT_BINS, SeverityBins
 from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier
 from ._model import TrainedModel, _check_model_arg, _check_select, _regression_target, _splitter_text, \
-    make_candidate, regressor_for, \
-    best_candidate, compare_candidates
-from ._sensors import SENSOR_SETS, SENSOR_WORDS, _families, select_sensors, sensor_columns, sensor_needs, \
-    sensor_of
-from ._speed import Arm, check_band, check_bins, has_speed_plot, plan_speed, plot_speed, require_speeds, \
-    speed_markdown, speed_report
+    best_candidate, compare_candidates, estimator_name, make_candidate, regressor_for
+from ._sensors import SENSOR_SETS, SENSOR_WORDS, SET_HEADS, _families, select_sensors, sensor_columns, \
+    sensor_needs, sensor_of
+from ._speed import Arm, check_band, check_bins, figure_text, has_speed_plot, plan_speed, plot_speed, \
+    require_speeds, speed_markdown, speed_report
 from ._table import MAX_FLOAT_CLASSES, Prepared, feature_columns, finite_or_nan, prepare
 
 __all__ = ["evaluate", "plot_speed"]
@@ -549,8 +548,7 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         p = prepare(df, feature_names=names, drop_useless=False, **prepare_args)
         est = model.classifier
         reg_est = model.regressor
-        clf = model.classifier
-        name = card.get("selected_model") or type(clf[-1] if hasattr(clf, "steps") else clf).__name__
+        name = card.get("selected_model") or estimator_name(model.classifier)
         how = card.get("selected_by")
         source = ("the configuration of the given model" + (f" (chosen by train: {how})" if how else "")
                   + ": its pipeline is refitted in every fold on this table; the fitted model itself is not scored")
@@ -723,8 +721,7 @@ def plot_confusion(rep: dict, *, ax=None):
     return fig
 
 
-def _f(v, nd=3) -> str:
-    return "–" if v is None else f"{v:.{nd}f}"
+_f = figure_text
 
 
 def report_markdown(rep: dict) -> str:
@@ -800,10 +797,6 @@ def report_markdown(rep: dict) -> str:
     return "\n".join(L) + "\n"
 
 
-#: Column heads of the side-by-side sensor table.
-_SET_HEADS = {"accel": "accelerometers", "encoders": "shaft encoders", "all": "both"}
-
-
 def _condition_key(e: dict) -> tuple:
     return (e["speed_rad_s"], e["snr_db"])
 
@@ -815,7 +808,7 @@ def _sensor_table(sets: dict) -> list[str]:
     L = ["## By sensor set (held-out dataset seeds)", "",
          f"{first['splitter']}; the same model configuration refitted on each set's features. Each cell: "
          "balanced accuracy of the windows / of the file verdicts.", "",
-         "| speed (rad/s) | SNR (dB) | files | " + " | ".join(f"{_SET_HEADS.get(n, n)} ({n})" for n in names) + " |",
+         "| speed (rad/s) | SNR (dB) | files | " + " | ".join(f"{SET_HEADS.get(n, n)} ({n})" for n in names) + " |",
          "| --- | --- | --- |" + " --- |" * len(names)]
     conds: dict[tuple, dict] = {}
     for n in names:

@@ -369,8 +369,9 @@ def compare_candidates(p: Prepared, names, folds, *, feature_select, random_stat
     out, oof = {}, {}
     for name in names:
         t = time.perf_counter()
-        if name == "patterns" and patterns_problem(p) is not None:
-            out[name] = {"error": patterns_problem(p), "seconds": 0.0}
+        problem = patterns_problem(p) if name == "patterns" else None
+        if problem is not None:
+            out[name] = {"error": problem, "seconds": 0.0}
             if progress:
                 print(f"[planetvib train] {name}: left out ({out[name]['error']})", file=sys.stderr, flush=True)
             continue
@@ -409,10 +410,12 @@ def best_candidate(figures: dict) -> str:
 
 
 def regressor_for(p: Prepared, *, random_state: int = 0):
-    """The eccentricity regressor (µm) for ``p``: the pattern estimator when the table has its labels
-    (``_patterns.py``: MAE 2.45 µm on the held-out seeds of the 288-run dataset named there, where the
-    gradient boosting gave 3.1 µm),
-    else the gradient-boosting regressor of ``_candidates.py``."""
+    """The eccentricity regressor (µm) for ``p``: the pattern estimator when the table has its labels, else
+    the gradient-boosting regressor of ``_candidates.py``.
+
+    Both sensor sets, held-out seeds of the 288-run dataset named in ``_patterns.py``: the gradient
+    boosting gave an MAE of 3.1 µm (``planetvib evaluate --model svm``, ``sensor_sets.all.mae_um``), the
+    pattern estimator 2.45 µm (its design script)."""
     if p.patterns is not None and np.isfinite(p.patterns).all(axis=1).sum() >= 2:
         return PatternRegressor()
     return make_regressor(random_state=random_state)
@@ -432,6 +435,11 @@ def _attrs_families(df: pd.DataFrame):
         return json.loads(json.dumps(fam, allow_nan=False)) if fam is not None else None
     except (TypeError, ValueError):
         return None
+
+
+def estimator_name(est) -> str:
+    """The class name of an estimator, or of a pipeline's last step (``"PatternRegressor"``, ``"SVC"``...)."""
+    return type(est[-1] if hasattr(est, "steps") else est).__name__
 
 
 def _one_line(est) -> str:
@@ -579,8 +587,7 @@ def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_stat
         known = np.isfinite(ecc)
         reg = regressor_for(p, random_state=random_state)
         target = _cv.regression_target(reg, p)
-        reg_card = {"target": "eccentricity_um", "unit": "µm", "model": type(reg[-1] if hasattr(reg, "steps")
-                                                                              else reg).__name__,
+        reg_card = {"target": "eccentricity_um", "unit": "µm", "model": estimator_name(reg),
                     "rows": int(known.sum()), "mae_um": None}
         if folds is not None:
             t = time.perf_counter()

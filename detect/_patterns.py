@@ -26,15 +26,20 @@ model can form and a flexible one would need many more runs to learn, is
 computed, not learned.  The severity class is the bin of ``Ê``
 (:class:`PatternClassifier`).
 
-Measured (``planetvib evaluate`` on ``planetvib generate --eccentricities-um
-0:80:10 --speeds 121,378 --seeds 16 --snr-db 20 --duration 2``, held-out
-dataset seeds, both sensor sets, window-level balanced accuracy at 121 /
-378 rad/s): learning the eccentricity directly with the same ridge gave
-0.932 / 0.970 (MAE 3.03 µm), the RBF SVM 0.897 / 0.913; the pattern
-estimate 0.957 / 0.973 (MAE 2.45 µm).  Learning each of the six patterns
-``|D_k|`` instead of the two sums per set gave 0.941 / 0.976: the split
-between the two sequential patterns of a set is what the sideband
-amplitudes (magnitudes of sums) do not determine, their sum they do.
+How it was chosen: on the feature table of ``planetvib generate
+--eccentricities-um 0:80:10 --speeds 121,378 --seeds 16 --snr-db 20
+--duration 2`` (288 runs, random phases), with both sensor sets, scored per
+window on held-out dataset seeds (``GroupKFold(5)`` over ``dataset_seed``),
+at 121 / 378 rad/s, by a design script outside the package: the RBF SVM
+gave 0.897 / 0.913; a ridge on the eccentricity directly 0.932 / 0.970 (MAE
+3.03 µm); a ridge per pattern ``|D_k|`` (six parts) 0.941 / 0.976; the two
+parts per set here 0.957 / 0.973 (MAE 2.45 µm).  The split between the two
+sequential patterns of a set is what the sideband amplitudes (magnitudes of
+sums) do not determine; their sum they do.  Reproducible with the package
+itself, on the same command with ``--seeds 32`` (576 runs):
+``planetvib evaluate FEATURES --model patterns`` gives 0.967 / 0.985 per
+window (0.979 / 0.987 per file), MAE 2.09 µm, with both sensor sets on
+held-out seeds.
 
 Probabilities: a Gaussian of width ``sigma_um_`` around ``Ê``, integrated
 over each class's bin.  ``sigma_um_`` is the RMS of ``Ê`` against the

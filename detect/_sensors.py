@@ -26,7 +26,7 @@ from planetvib.errors import ConfigError, ModelError
 
 from ._table import _short, feature_columns
 
-__all__ = ["SENSOR_SETS", "ENCODER_PREFIXES", "SHARED_FEATURES", "SENSOR_WORDS", "sensor_of", "select_sensors",
+__all__ = ["SENSOR_SETS", "SET_HEADS", "ENCODER_PREFIXES", "SHARED_FEATURES", "SENSOR_WORDS", "sensor_of", "select_sensors",
            "sensor_columns", "accel_channel", "encoder_names", "sensor_needs", "MissingSensorsError",
            "missing_features_error"]
 
@@ -43,6 +43,8 @@ SHARED_FEATURES = ("input.speed_rad_s",)
 
 #: How messages and reports call each kind of sensor.
 SENSOR_WORDS = {"accel": "accelerometers", "encoders": "shaft encoders"}
+#: How report tables, plots and the demo head each sensor set (:data:`SENSOR_SETS`).
+SET_HEADS = {**SENSOR_WORDS, "all": "both"}
 
 
 def sensor_of(name: str) -> str:

@@ -35,7 +35,8 @@ from planetvib import vocab
 from planetvib.errors import ConfigError
 
 from . import _cv
-from ._domain import range_text, speed_text
+from ._domain import SPEED_RESOLUTION_RAD_S, distinct_speeds, range_text, speed_text
+from ._sensors import SET_HEADS
 from ._table import MEASURED_SPEED, Prepared
 
 __all__ = ["LEAVE_SPEED_OUT_BINS", "SPEED_RESOLUTION_RAD_S", "RunSpeeds", "run_speeds", "speed_bins",
@@ -43,12 +44,6 @@ __all__ = ["LEAVE_SPEED_OUT_BINS", "SPEED_RESOLUTION_RAD_S", "RunSpeeds", "run_s
 
 #: Bins of ``leave_speed_out=True``.
 LEAVE_SPEED_OUT_BINS = 6
-
-#: Run speeds that round to the same multiple of this (rad/s) count as one speed.
-SPEED_RESOLUTION_RAD_S = 0.1
-
-#: How report tables and the plot call each sensor set.
-SET_HEADS = {"accel": "accelerometers", "encoders": "shaft encoders", "all": "both"}
 
 
 # ----------------------------------------------------------------- run speeds
@@ -317,11 +312,6 @@ def _speeds_of(rs: RunSpeeds, p: Prepared, idx: np.ndarray) -> np.ndarray:
     return rs.speed[np.unique(p.groups[idx])]
 
 
-def _distinct(v) -> list[float]:
-    """The distinct speeds (to 0.1 rad/s), in increasing order."""
-    return sorted({round(float(x), 1) for x in v})
-
-
 def _by_speed(p: Prepared, rs: RunSpeeds, proba: np.ndarray, te: np.ndarray) -> list[dict]:
     """The test rows ``te`` in speed bins (:func:`speed_bins` of their runs' speeds), figures per bin."""
     g = np.unique(p.groups[te])
@@ -355,7 +345,7 @@ def _held_out(p: Prepared, plan: SpeedPlan, main: Arm, arms: dict[str, Arm] | No
         "kind": "extrapolation" if ext else "interpolation",
         "train_speed_range_rad_s": [float(s_tr.min()), float(s_tr.max())],
         "test_speed_range_rad_s": [float(s_te.min()), float(s_te.max())],
-        "train_speeds_rad_s": _distinct(s_tr), "test_speeds_rad_s": _distinct(s_te),
+        "train_speeds_rad_s": distinct_speeds(s_tr), "test_speeds_rad_s": distinct_speeds(s_te),
         "n_train_runs": int(len(s_tr)), "n_test_runs": int(len(s_te)),
         "n_train_rows": int(len(tr)), "n_test_rows": int(len(te)),
         "train_runs": sorted(p.group_names[np.unique(p.groups[tr])].tolist()),
@@ -441,21 +431,23 @@ def speed_report(p: Prepared, plan: SpeedPlan | None, *, main: Arm, arms: dict[s
                              "edges_rad_s": [plan.bins[0]["lo_rad_s"]] + [b["hi_rad_s"] for b in plan.bins]}
         if progress:
             import sys
-            figs = ", ".join(f"{speed_text(e['speed_rad_s'])}: {_fmt(e['balanced_accuracy'])}" for e in entries)
+            figs = ", ".join(f"{speed_text(e['speed_rad_s'])}: {figure_text(e['balanced_accuracy'])}" for e in entries)
             print(f"[planetvib evaluate] leave one speed bin out (rad/s: balanced accuracy) {figs}",
                   file=sys.stderr, flush=True)
     return out
 
 
-def _fmt(v, nd=3) -> str:
+def figure_text(v, nd: int = 3) -> str:
+    """A figure as report tables write it: ``nd`` decimals, ``–`` for none."""
     return "–" if v is None else f"{v:.{nd}f}"
+
 
 
 # ------------------------------------------------------------------ markdown
 def _cell(d: dict | None) -> str:
     if d is None or d.get("balanced_accuracy") is None:
         return "–"
-    return f"{_fmt(d['balanced_accuracy'])} / {_fmt(d['file_balanced_accuracy'])}"
+    return f"{figure_text(d['balanced_accuracy'])} / {figure_text(d['file_balanced_accuracy'])}"
 
 
 def speed_markdown(rep: dict) -> list[str]:
@@ -478,8 +470,8 @@ def speed_markdown(rep: dict) -> list[str]:
         rows = [(f"{SET_HEADS.get(n, n)} ({n})", e) for n, e in sets.items()] if sets else \
             [(f"{h['sensors']} (the main figures)", h)]
         for label, e in rows:
-            L.append(f"| {label} | {e['n_features']} | {_fmt(e['balanced_accuracy'])} | {_fmt(e['macro_f1'])} | "
-                     f"{_fmt(e['file_balanced_accuracy'])} | {_fmt(e.get('file_macro_f1'))} | "
+            L.append(f"| {label} | {e['n_features']} | {figure_text(e['balanced_accuracy'])} | {figure_text(e['macro_f1'])} | "
+                     f"{figure_text(e['file_balanced_accuracy'])} | {figure_text(e.get('file_macro_f1'))} | "
                      f"{e['n_files'] if e.get('n_files') is not None else '–'} |")
         names = list(sets) if sets else [None]
         heads = [f"{SET_HEADS.get(n, n)} ({n})" for n in names] if sets else [h["sensors"]]

@@ -486,7 +486,8 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
 
 
 #: The sample rate a vibration analyser gives per hertz of usable bandwidth (its anti-alias filter's
-#: roll-off takes the rest up to Nyquist): the common analyser convention of fs = 2.56 x f_max.
+#: roll-off takes the rest up to Nyquist): fs = 2.56 x f_max, e.g. 400 lines from a 1024-point FFT
+#: (Randall, *Frequency Analysis*, Brüel & Kjær, 3rd ed. 1987, ch. 3, on anti-aliasing filters).
 ANALYSER_RATIO = 2.56
 
 

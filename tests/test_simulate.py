@@ -336,8 +336,10 @@ def test_recording_round_trip_and_mcap_ros2_decoder(tmp_path, short_runs):
 
 
 def test_a_sample_rate_below_twice_the_mesh_frequency_is_refused_and_the_rolloff_warned(paper_system):
-    # 121 rad/s on the paper preset: mesh 898.7 Hz (characteristic_frequencies)
-    with pytest.raises(ConfigError, match=r"sample_rate_hz.*>= 2300.66 Hz .*898.695 Hz at 121 rad/s"):
+    # the rule, 2.56 x the mesh frequency, on the kinematics checked above against f_m = z_r2 f_c
+    from planetvib.sim import characteristic_frequencies
+    mesh = characteristic_frequencies(paper_system, 121.0)["mesh_hz"]
+    with pytest.raises(ConfigError, match=rf"sample_rate_hz.*>= {2.56 * mesh:.6g} Hz .*{mesh:.6g} Hz at 121 rad/s"):
         simulate(Scenario(sample_rate_hz=100.0, duration_s=0.01), system=paper_system)
     with pytest.warns(UserWarning, match=r"2000 Hz, is below 2.56 x the mesh frequency"):
         sim = simulate(Scenario(sample_rate_hz=2000.0, duration_s=0.01, transient_s=0.0), system=paper_system)
