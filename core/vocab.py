@@ -57,6 +57,9 @@ __all__ = [
     # encoders
     "ENCODER_ROLES", "DEFAULT_ENCODERS", "DEFAULT_ENCODER_LINES", "DEFAULT_ENCODER_CLOCK_HZ",
     "check_encoders", "check_encoder_lines", "check_encoder_clock_hz",
+    # positioned accelerometers
+    "DEFAULT_ACCELEROMETERS_DEG", "TRANSFER_PATHS", "DEFAULT_TRANSFER_PATH", "check_accelerometers_deg",
+    "check_transfer_path", "accelerometer_channels",
     # no noise
     "NO_NOISE_SNR_DB", "check_snr_db", "is_noise_free", "snr_to_json", "snr_from_json",
     # labels and columns
@@ -192,6 +195,74 @@ def check_encoder_clock_hz(clock_hz: Any, *, field: str = "encoder_clock_hz") ->
             or clock_hz <= 0):
         raise ConfigError(field, clock_hz, "a finite counter clock frequency > 0 Hz")
     return float(clock_hz)
+
+
+# ============================================================== positioned accelerometers
+#: The angles (integer degrees, fixed frame) of the accelerometers on the sensor member's rim; ``()``
+#: records none, and a run records the rigid-body channels (``ring2.alpha_z``, ``ring2.ax``,
+#: ``ring2.ay``) alone, as every run did before positioned accelerometers (issue 16).
+DEFAULT_ACCELEROMETERS_DEG: tuple[int, ...] = ()
+#: How a planet's ring-mesh force reaches a positioned accelerometer (``planetvib.sim._accelerometer``):
+#: ``"planet-pass"`` adds each planet's dynamic mesh force weighted by a window of its angular distance
+#: from the sensor (McFadden & Smith 1985); ``"none"`` gives the rigid-body kinematics of the rim alone.
+TRANSFER_PATHS = ("planet-pass", "none")
+DEFAULT_TRANSFER_PATH = "planet-pass"
+
+
+def check_accelerometers_deg(angles: Any, *, field: str = "accelerometers_deg") -> tuple[int, ...]:
+    """Check a list of accelerometer angles and return it as a tuple of ints.
+
+    Each angle is a whole number of degrees in [0, 360), the place of one
+    accelerometer on the rim in the fixed frame, each at most once (the
+    angle names the channels ``<member>.tan<deg>`` and ``<member>.rad<deg>``).
+
+    Examples
+    --------
+    >>> check_accelerometers_deg([0, 90, 225])
+    (0, 90, 225)
+    >>> check_accelerometers_deg([45.0])
+    (45,)
+    >>> check_accelerometers_deg([360])
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: accelerometers_deg: got [360], expected whole degrees in [0, 360), each at most once
+    """
+    expected = "whole degrees in [0, 360), each at most once"
+    if isinstance(angles, (str, bytes)) or not isinstance(angles, (tuple, list)):
+        raise ConfigError(field, angles, "a list of " + expected, hint="e.g. [0, 90]; an empty list for none")
+    out = []
+    for a in angles:
+        if (isinstance(a, bool) or not isinstance(a, (int, float)) or not math.isfinite(a) or a != int(a)
+                or not 0 <= a < 360):
+            raise ConfigError(field, list(angles), expected)
+        out.append(int(a))
+    if len(set(out)) != len(out):
+        raise ConfigError(field, list(angles), expected)
+    return tuple(out)
+
+
+def check_transfer_path(path: Any, *, field: str = "transfer_path") -> str:
+    """Check a transfer-path model name (one of :data:`TRANSFER_PATHS`).
+
+    Examples
+    --------
+    >>> check_transfer_path("none")
+    'none'
+    """
+    if path not in TRANSFER_PATHS:
+        raise ConfigError(field, path, "one of " + ", ".join(repr(t) for t in TRANSFER_PATHS))
+    return path
+
+
+def accelerometer_channels(member: str, angles_deg) -> list[str]:
+    """The channel names of positioned accelerometers: tangential then radial per angle.
+
+    Examples
+    --------
+    >>> accelerometer_channels("ring2", (0, 225))
+    ['ring2.tan0', 'ring2.rad0', 'ring2.tan225', 'ring2.rad225']
+    """
+    return [f"{member}.{kind}{int(a)}" for a in angles_deg for kind in ("tan", "rad")]
 
 
 # ============================================================== no noise

@@ -111,7 +111,10 @@ class DatasetSpec:
     ``sample_rate_hz``, ``encoders``, ``encoder_lines`` and
     ``encoder_clock_hz`` go into every run's :class:`planetvib.sim.Scenario`
     as they are (see there).  A spec read from a version-1 ``dataset.json``
-    has ``encoders=()``.
+    has ``encoders=()``.  ``accelerometers_deg`` and ``transfer_path`` (the
+    positioned accelerometers, see :class:`planetvib.sim.Scenario`) go into
+    every run's scenario too; a spec without accelerometers writes neither
+    field, as every ``dataset.json`` before them.
 
     The nominal input speeds come from one of two fields:
 
@@ -154,6 +157,8 @@ class DatasetSpec:
     encoder_lines: int = vocab.DEFAULT_ENCODER_LINES
     encoder_clock_hz: float = vocab.DEFAULT_ENCODER_CLOCK_HZ
     speed_range_rad_s: tuple[float, float] | None = None
+    accelerometers_deg: tuple = vocab.DEFAULT_ACCELEROMETERS_DEG
+    transfer_path: str = vocab.DEFAULT_TRANSFER_PATH
 
     def __post_init__(self):
         if not isinstance(self.preset, str) or not self.preset:
@@ -203,6 +208,8 @@ class DatasetSpec:
         object.__setattr__(self, "encoders", vocab.check_encoders(self.encoders))
         vocab.check_encoder_lines(self.encoder_lines)
         object.__setattr__(self, "encoder_clock_hz", vocab.check_encoder_clock_hz(self.encoder_clock_hz))
+        object.__setattr__(self, "accelerometers_deg", vocab.check_accelerometers_deg(self.accelerometers_deg))
+        vocab.check_transfer_path(self.transfer_path)
 
     def to_json(self) -> str:
         d = dataclasses.asdict(self)
@@ -214,6 +221,11 @@ class DatasetSpec:
             del d["speed_range_rad_s"]
         else:
             d["speed_range_rad_s"] = list(d["speed_range_rad_s"])
+        if not d["accelerometers_deg"] and d["transfer_path"] == vocab.DEFAULT_TRANSFER_PATH:
+            # as with the range: a spec without positioned accelerometers writes what it wrote before them
+            del d["accelerometers_deg"], d["transfer_path"]
+        else:
+            d["accelerometers_deg"] = list(d["accelerometers_deg"])
         d["spec_version"] = SPEC_VERSION
         return json.dumps(d, indent=1, sort_keys=True)
 
@@ -349,7 +361,8 @@ def plan_runs(spec: DatasetSpec) -> list[PlannedRun]:
                       planet_eccentricity_um=pe, planet_phase_deg=ph, duration_s=spec.duration_s,
                       transient_s=spec.transient_s, sample_rate_hz=spec.sample_rate_hz, snr_db=snr, seed=noise_seed,
                       encoders=spec.encoders, encoder_lines=spec.encoder_lines,
-                      encoder_clock_hz=spec.encoder_clock_hz)
+                      encoder_clock_hz=spec.encoder_clock_hz, accelerometers_deg=spec.accelerometers_deg,
+                      transfer_path=spec.transfer_path)
         labels = {vocab.LABEL_SPEED_NOMINAL_RAD_S: float(speed), vocab.LABEL_DATASET_SEED: int(seed),
                   vocab.LABEL_SNR_NOMINAL_DB: vocab.snr_to_json(snr)}
         runs.append(PlannedRun(run_id=sc.hash, scenario_json=sc.to_json(), labels=labels))
@@ -556,7 +569,8 @@ def _warm_numba_cache(spec: DatasetSpec) -> None:
     from planetvib.sim import Scenario, simulate
     simulate(Scenario(preset=spec.preset, speed_rad_s=spec.nominal_speed_bounds()[0], duration_s=0.002,
                       transient_s=0.0, sample_rate_hz=spec.sample_rate_hz, encoders=spec.encoders,
-                      encoder_lines=spec.encoder_lines, encoder_clock_hz=spec.encoder_clock_hz),
+                      encoder_lines=spec.encoder_lines, encoder_clock_hz=spec.encoder_clock_hz,
+                      accelerometers_deg=spec.accelerometers_deg, transfer_path=spec.transfer_path),
              system=_system(spec.preset))
 
 

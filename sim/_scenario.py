@@ -20,8 +20,12 @@ from planetvib.errors import ConfigError
 #: with the default encoder settings) is still written in the version-1 form,
 #: which it is exactly: its JSON, and so its hash (the name of its run and of
 #: every recording in a dataset made before encoders), do not change.
-SCENARIO_VERSION = 2
+#: Version 3 added the positioned accelerometers; a scenario without them
+#: (and with the default transfer path) is written without their fields, in
+#: the form of its version, so its hash does not change either.
+SCENARIO_VERSION = 3
 _ENCODER_FIELDS = ("encoders", "encoder_lines", "encoder_clock_hz")
+_ACCEL_FIELDS = ("accelerometers_deg", "transfer_path")
 
 
 def _finite(name, v, lo=None, hi=None, lo_open=False):
@@ -79,6 +83,16 @@ class Scenario:
         Marks per revolution of every encoder (>= 1).
     encoder_clock_hz : float
         The counter clock that times the encoder edges, Hz (finite, > 0).
+    accelerometers_deg : tuple of int
+        Positioned accelerometers on the outer radius of the sensor member's
+        rim (ring 2 on the paper preset), by their angle in the fixed frame,
+        whole degrees in [0, 360): each records ``<member>.tan<deg>`` and
+        ``<member>.rad<deg>`` (m/s^2) beside the rigid-body channels.
+        Default ``()``: none (:mod:`planetvib.sim._accelerometer`).
+    transfer_path : {"planet-pass", "none"}
+        ``"planet-pass"`` (default) adds each planet's dynamic ring-mesh force
+        through a window of its angular distance from the accelerometer;
+        ``"none"`` records the rim's rigid-body kinematics alone.
 
     Defaults come from :mod:`planetvib.vocab`.  A scenario read from a
     version-1 JSON (every recording made before encoders) has
@@ -101,6 +115,8 @@ class Scenario:
     encoders: tuple[str, ...] = vocab.DEFAULT_ENCODERS
     encoder_lines: int = vocab.DEFAULT_ENCODER_LINES
     encoder_clock_hz: float = vocab.DEFAULT_ENCODER_CLOCK_HZ
+    accelerometers_deg: tuple[int, ...] = vocab.DEFAULT_ACCELEROMETERS_DEG
+    transfer_path: str = vocab.DEFAULT_TRANSFER_PATH
 
     def __post_init__(self):
         if not isinstance(self.preset, str) or not self.preset:
@@ -137,6 +153,8 @@ class Scenario:
         object.__setattr__(self, "encoders", vocab.check_encoders(self.encoders))
         vocab.check_encoder_lines(self.encoder_lines)
         object.__setattr__(self, "encoder_clock_hz", vocab.check_encoder_clock_hz(self.encoder_clock_hz))
+        object.__setattr__(self, "accelerometers_deg", vocab.check_accelerometers_deg(self.accelerometers_deg))
+        vocab.check_transfer_path(self.transfer_path)
 
     # ---- JSON ----------------------------------------------------------
     def to_dict(self) -> dict:
@@ -149,13 +167,21 @@ class Scenario:
                 d[k] = [float(x) for x in d[k]]
         d["snr_db"] = vocab.snr_to_json(d["snr_db"])  # JSON has no infinity: null means noise-free
         d["encoders"] = list(d["encoders"])
-        if self._version_1_form():
+        d["accelerometers_deg"] = list(d["accelerometers_deg"])
+        if self._without_accelerometers():
+            for k in _ACCEL_FIELDS:
+                del d[k]
+            d["scenario_version"] = 2
+        else:
+            d["scenario_version"] = SCENARIO_VERSION
+        if d["scenario_version"] == 2 and self._version_1_form():
             for k in _ENCODER_FIELDS:
                 del d[k]
             d["scenario_version"] = 1
-        else:
-            d["scenario_version"] = SCENARIO_VERSION
         return d
+
+    def _without_accelerometers(self) -> bool:
+        return not self.accelerometers_deg and self.transfer_path == vocab.DEFAULT_TRANSFER_PATH
 
     def _version_1_form(self) -> bool:
         return (not self.encoders and self.encoder_lines == vocab.DEFAULT_ENCODER_LINES
@@ -182,6 +208,12 @@ class Scenario:
                 raise ConfigError(f"scenario.{extra[0]}", d[extra[0]], "no encoder field in a version-1 scenario",
                                   "write scenario_version 2 with encoder fields")
             d["encoders"] = ()
+        if ver < 3:
+            extra = sorted(set(_ACCEL_FIELDS) & set(d))
+            if extra:
+                raise ConfigError(f"scenario.{extra[0]}", d[extra[0]],
+                                  f"no accelerometer field in a version-{ver} scenario",
+                                  "write scenario_version 3 with accelerometer fields")
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - known)
         if unknown:

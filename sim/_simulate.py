@@ -28,6 +28,7 @@ from planetvib.errors import ConfigError
 from planetvib.labels import severity
 from planetvib.sim import _kernels
 from planetvib.sim._kernels import Packed, Recorder
+from planetvib.sim._accelerometer import channel_names, rigid_channels, rim_radius, transfer_path_channels
 from planetvib.sim._encoder import MIN_TICKS_PER_EDGE, EncoderSpec, encoder_tracks, resolve_encoder_members
 from planetvib.sim._modal import linearised_stiffness, static_equilibrium
 from planetvib.sim._patterns import pattern_labels
@@ -342,9 +343,11 @@ class Simulation:
     Attributes
     ----------
     scenario : Scenario
-    samples : ndarray, shape (n, 3)
+    samples : ndarray, shape (n, 3 + 2 k)
         ``<member>.alpha_z`` (rad/s^2), ``<member>.ax``, ``<member>.ay``
-        (m/s^2, fixed frame) of the sensor member at ``sample_rate``.
+        (m/s^2, fixed frame) of the sensor member at ``sample_rate``, then
+        per positioned accelerometer (``scenario.accelerometers_deg``, k of
+        them) ``<member>.tan<deg>`` and ``<member>.rad<deg>`` (m/s^2).
     channels, units : list of str
     sample_rate : float
         Hz.
@@ -462,9 +465,13 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     # tachometer), then each encoder member's rotation (q and v at every step)
     dofs = np.array([3 * sm + 2, 3 * sm, 3 * sm + 1, 3 * system.input_body + 2]
                     + [3 * system.body_index(s.member) + 2 for s in specs])
+    # a transfer path needs the mesh forces at every step (they are decimated like the accelerations)
+    path = bool(scenario.accelerometers_deg) and scenario.transfer_path == "planet-pass"
+    if scenario.accelerometers_deg:
+        rim_radius(system, sm)                         # a preset without a rim fails before the integration
     raw = integrate(packed, q0=q0, v0=np.zeros(system.n_dof), dt=dt, n_steps=n_tr + n_rec, record_from=n_tr,
-                    dofs=dofs, force_stride=m if record_forces else 0, progress=progress, align=m,
-                    scheme=scheme)
+                    dofs=dofs, force_stride=1 if path else (m if record_forces else 0), progress=progress,
+                    align=m, scheme=scheme)
     if not np.all(np.isfinite(raw.acc)):
         raise ConfigError("steps_per_sample", m, "a step small enough for a stable integration",
                           "the response diverged: give a larger steps_per_sample")
@@ -473,6 +480,14 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     units = ["rad/s^2", "m/s^2", "m/s^2"]
     samples, tacho = sensor_output(raw.acc[:, :3], input_angle=speed * raw.t + raw.q[:, 3], steps_per_sample=m,
                                    snr_db=scenario.snr_db, seed=scenario.seed)
+    if scenario.accelerometers_deg:
+        positioned = positioned_samples(system, sm, scenario, raw, steps_per_sample=m)
+        samples = np.hstack([samples, positioned])
+        channels += channel_names(system, sm, scenario.accelerometers_deg)
+        units += ["m/s^2"] * positioned.shape[1]
+    if path:                                           # what record_forces promises: every output sample, or none
+        raw.mesh_force = raw.mesh_force[::m] if record_forces else raw.mesh_force[:0]
+        raw.force_stride = m if record_forces else 0
     labels = run_labels(system, scenario, ecc, ph)
     t_enc = _time.perf_counter()
     tracks, enc_labels = encoder_tracks(system, specs, t=raw.t, q=raw.q[:, 4:], v=raw.v[:, 4:],
@@ -483,6 +498,30 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     return Simulation(scenario=scenario, samples=samples, channels=channels, units=units, sample_rate=fs,
                       tacho=tacho, labels=labels, raw=raw, steps_per_sample=m, system=system,
                       encoders={tr.name: tr for tr in tracks}, encoder_wall_s=encoder_s)
+
+
+def positioned_samples(system: System, member: int, scenario: Scenario, raw: RawResponse, *,
+                       steps_per_sample: int) -> np.ndarray:
+    """The positioned accelerometers' samples (``planetvib.sim._accelerometer``), m/s^2.
+
+    The rigid-body part is the linear combination of the member's decimated
+    (noise-free) channels; the transfer path, computed at the integrator rate
+    from the mesh forces, passes the same anti-alias filter.  Noise is added
+    per channel at the scenario's SNR from its own stream (seeded by the
+    scenario's seed), so that the rigid-body channels keep the noise they had
+    before positioned accelerometers existed.
+    """
+    from planetvib.sim._sensor import add_noise, decimate
+
+    angles = scenario.accelerometers_deg
+    rigid = decimate(raw.acc[:, :3], steps_per_sample)
+    out = rigid_channels(rigid, radius=rim_radius(system, member), angles_deg=angles)
+    if scenario.transfer_path == "planet-pass":
+        tp = transfer_path_channels(system, member, mesh_force=raw.mesh_force[:raw.acc.shape[0]], t=raw.t,
+                                    carrier_speed=system.carrier_speed(scenario.speed_rad_s), angles_deg=angles)
+        out += decimate(tp, steps_per_sample)[:out.shape[0]]
+    rng = np.random.default_rng([scenario.seed, 0x5E51])
+    return add_noise(out, snr_db=scenario.snr_db, rng=rng)
 
 
 #: The sample rate a vibration analyser gives per hertz of usable bandwidth (its anti-alias filter's
