@@ -6,7 +6,9 @@ Layout of a file (MCAP spec, https://mcap.dev/spec; record order as written):
 2. Metadata record :data:`~._schema.METADATA_NAME` (the labels) and the
    attachment :data:`~._schema.SCENARIO_ATTACHMENT`, both *before* the first
    chunk, so that a file cut short still says what run it was.
-3. Chunks (compressed, ``chunk_size`` bytes uncompressed) holding the Schemas,
+3. Chunks (compressed; each closed once it holds ``chunk_s`` seconds of
+   signal, 0.25 s by default, or ``chunk_size`` bytes uncompressed, 1 MiB,
+   whichever comes first: see "Chunk size" below) holding the Schemas,
    the Channel records of :data:`~._schema.SIGNAL_TOPIC`,
    :data:`~._schema.TACHO_TOPIC` and one ``/encoders/<name>`` per shaft
    encoder, and the blocks, in time order: a signal block, then the
@@ -34,6 +36,24 @@ anything else as JSON) so that Foxglove and ``mcap info`` show them, plus the
 whole dict as JSON under ``labels_json``, from which planetvib reads them back
 with their types.  ``planetvib_version`` is added to the labels unless the
 caller gave one.
+
+Chunk size: a reader of a file cut short (a copy interrupted, a disk full, a
+recorder killed) keeps the complete chunks before the cut, so a cut loses at
+most the chunk it falls in.  Chunks are therefore bounded in *time*: the
+writer closes the open chunk before a signal block that would take it past
+``chunk_s`` seconds of signal, whatever the channels, rates and encoders
+make of the bytes (a default ``planetvib simulate`` run, 3 channels, the
+tachometer and 2 encoders of 1024 lines at 121 rad/s, writes ~0.75 MB/s: a
+1 MiB chunk held 1.4 s of it, and 2.6 s of a run without encoders).  With
+the default 0.1 s blocks of :func:`write_recording` a chunk holds 0.2 s, so
+a cut loses at most 0.2 s of signal.  ``chunk_size`` stays as a cap on the
+bytes held in memory (64 channels at 25.6 kHz fill 1 MiB in 0.16 s).
+Measured with ``python bench/read.py`` (old 1 MiB chunks against the 0.25 s
+rule, same run, same files; figures in the bench's docstring): the files
+grow by 0.34 % and read in 0.93x-1.10x the time (two runs: run-to-run noise).  An mcap library
+without ``Writer.flush`` (before 1.6) cannot close a chunk on demand; there
+the chunk is bounded in bytes instead, by the bytes of ``chunk_s`` of the
+signal alone (tachometer and encoders only make such a chunk shorter).
 
 Compression defaults to zstd.  Measured on a 60 s, 3-channel, 25.6 kHz run
 with a tachometer (the sensor model's noise makes the float32 mantissas nearly
@@ -97,13 +117,20 @@ from ._schema import (
     encode_encoder_block,
 )
 
-__all__ = ["RecordingWriter", "write_recording", "DEFAULT_COMPRESSION", "DEFAULT_CHUNK_SIZE"]
+__all__ = ["RecordingWriter", "write_recording", "DEFAULT_COMPRESSION", "DEFAULT_CHUNK_SIZE", "DEFAULT_CHUNK_S"]
 
 DEFAULT_COMPRESSION = "zstd"
 """Chunk compression unless told otherwise (see the module docstring for why)."""
 
 DEFAULT_CHUNK_SIZE = 1 << 20
-"""Uncompressed chunk size, bytes: 1 MiB, the MCAP library's default."""
+"""Largest uncompressed chunk, bytes: 1 MiB, the MCAP library's default (a cap on memory;
+:data:`DEFAULT_CHUNK_S` is what bounds a chunk in practice)."""
+
+DEFAULT_CHUNK_S = 0.25
+"""Most seconds of signal in one chunk: what a file cut short loses at most (module docstring)."""
+
+# mcap >= 1.6: Writer.flush() closes the open chunk (older: chunks bounded in bytes only)
+_CAN_CLOSE_CHUNK = callable(getattr(_McapWriter, "flush", None))
 
 DEFAULT_BLOCK_SIZE = 2560
 """Samples per block in :func:`write_recording`: 0.1 s at 25.6 kHz."""
@@ -136,6 +163,14 @@ def _check_rate(field: str, value: Any) -> float:
     if not (math.isfinite(rate) and rate > 0):
         raise ConfigError(field, value, "a finite sample rate in Hz > 0")
     return rate
+
+
+def _check_chunk_s(value: Any) -> float:
+    is_number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    seconds = float(value) if is_number else math.nan
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ConfigError("chunk_s", value, "a finite number of seconds > 0, or None for chunks bounded in bytes only")
+    return seconds
 
 
 def _check_names(field: str, names: Any, count: int | None = None) -> list[str]:
@@ -268,8 +303,13 @@ class RecordingWriter:
         Sample rate of the tachometer, Hz; default ``sample_rate``.  The
         ``/tacho`` channel appears only if :meth:`write_tacho` is called.
     chunk_size : int, optional
-        Uncompressed MCAP chunk size, bytes (default 1 MiB).  Smaller chunks
-        lose less to a crash and compress a little worse.
+        Largest uncompressed MCAP chunk, bytes (default 1 MiB).
+    chunk_s : float or None, optional
+        Most seconds of signal per chunk (default 0.25): the open chunk is
+        closed before a signal block that would take it past ``chunk_s``
+        (a block longer than that gets a chunk of its own).  A file cut
+        short loses at most one chunk.  None: chunks bounded by
+        ``chunk_size`` alone (the behaviour before 0.25 s chunks).
     compression : {"zstd", "lz4", "none"}, optional
         Chunk compression, default ``"zstd"`` (see the module docstring).
     start_ns : int, optional
@@ -298,6 +338,7 @@ class RecordingWriter:
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         compression: str = DEFAULT_COMPRESSION,
         start_ns: int | None = None,
+        chunk_s: float | None = DEFAULT_CHUNK_S,
     ):
         self.path = Path(path)
         self.sample_rate = _check_rate("sample_rate", sample_rate)
@@ -325,6 +366,8 @@ class RecordingWriter:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
             raise ConfigError("chunk_size", chunk_size, "an integer number of bytes >= 1")
         self.chunk_size = chunk_size
+        self.chunk_s = None if chunk_s is None else _check_chunk_s(chunk_s)
+        self._chunk_start_ns: int | None = None  # first signal sample of the open chunk
         if compression not in _COMPRESSIONS:
             raise ConfigError("compression", compression, f"one of {sorted(_COMPRESSIONS)}")
         self.compression = compression
@@ -362,7 +405,7 @@ class RecordingWriter:
             self._file = open(self.temp_path, "wb")
             writer = _McapWriter(
                 self._file,
-                chunk_size=self.chunk_size,
+                chunk_size=self._mcap_chunk_size(),
                 compression=_COMPRESSIONS[self.compression],
             )
             writer.start(profile=PROFILE, library=f"planetvib/{__version__} {LIBRARY_IDENTIFIER}")
@@ -618,6 +661,30 @@ class RecordingWriter:
             self._state = "aborted"
             raise RecordingError(self.path, f"cannot write: {exc}") from exc
 
+    def _mcap_chunk_size(self) -> int:
+        if self.chunk_s is None or _CAN_CLOSE_CHUNK:
+            return self.chunk_size
+        # No way to close a chunk on demand: bound it by the bytes of chunk_s of
+        # the signal (float32) alone; the tachometer and encoders only shorten it.
+        return max(1, min(self.chunk_size, int(4 * len(self.channels) * self.sample_rate * self.chunk_s)))
+
+    def _bound_chunk(self, start: int, n: int) -> None:
+        """Close the open chunk before a signal block that would take it past ``chunk_s``."""
+        if self.chunk_s is None or not _CAN_CLOSE_CHUNK:
+            return
+        end = start + n * _NS_PER_S / self.sample_rate
+        tolerance = 0.5 * _NS_PER_S / self.sample_rate
+        if self._chunk_start_ns is not None and end - self._chunk_start_ns > self.chunk_s * _NS_PER_S + tolerance:
+            try:
+                self._writer.flush()  # writes the open chunk (if it holds a message) and its index
+            except OSError as exc:
+                self._discard()
+                self._state = "aborted"
+                raise RecordingError(self.path, f"cannot write: {exc}") from exc
+            self._chunk_start_ns = None
+        if self._chunk_start_ns is None:
+            self._chunk_start_ns = start
+
     @staticmethod
     def _channel_metadata(names: list[str], units: list[str], rate: float) -> dict[str, str]:
         return {
@@ -676,6 +743,8 @@ class RecordingWriter:
                     hint="encoder edge times count from it",
                 )
         data = encode_block(samples, sample_rate=stream.rate, start_ns=start, frame_id=stream.frame_id)
+        if stream is self._signal:
+            self._bound_chunk(start, samples.shape[0])
         self._add(stream.channel_id, start, data, stream.sequence)
         stream.sequence = (stream.sequence + 1) & 0xFFFFFFFF
         stream.next_ns = start + samples.shape[0] * _NS_PER_S / stream.rate
@@ -739,6 +808,7 @@ def write_recording(
     chunk_size: int = DEFAULT_CHUNK_SIZE,
     compression: str = DEFAULT_COMPRESSION,
     encoders: Mapping[str, EncoderTrack] | None = None,
+    chunk_s: float | None = DEFAULT_CHUNK_S,
 ) -> Path:
     """Write a whole run at once, split into blocks of ``block_size`` samples.
 
@@ -766,7 +836,7 @@ def write_recording(
     start_ns : int, optional
         Time of the first sample, integer ns (default 0).
     chunk_size : int, optional
-        Uncompressed MCAP chunk size, bytes.
+        Largest uncompressed MCAP chunk, bytes.
     compression : {"zstd", "lz4", "none"}, optional
         Chunk compression.
     encoders : dict of str to EncoderTrack, optional
@@ -778,6 +848,9 @@ def write_recording(
         also any before 0 s and the last any after the signal's end (more
         blocks of the same duration are added when the edges outlast the
         signal by more than one).  Every stretch gets a block, empty or not.
+    chunk_s : float or None, optional
+        Most seconds of signal per chunk (default 0.25; see
+        :class:`RecordingWriter`).
 
     Returns
     -------
@@ -802,6 +875,7 @@ def write_recording(
         chunk_size=chunk_size,
         compression=compression,
         start_ns=start,
+        chunk_s=chunk_s,
     )
     # (time, order, kind, first sample, last sample): blocks of every stream in
     # time order, so that each chunk holds the signal, tacho and encoder edges of one stretch.
