@@ -144,8 +144,12 @@ def _add_encoder_args(p) -> None:
 def _add_read_args(p) -> None:
     g = p.add_argument_group("reading files that do not describe themselves")
     g.add_argument("--sample-rate", type=float, metavar="HZ", help="sample rate, when the file has no time base")
-    g.add_argument("--channel", action="append", metavar="NAME=COLUMN",
-                   help="name a column (repeatable), e.g. --channel ring2.ax=a1")
+    g.add_argument("--channel", action="append", metavar="NAME=COLUMN[:UNIT]",
+                   help="name a column (repeatable), e.g. --channel ring2.ax=a1; with :UNIT the column is an "
+                        "acceleration recorded in UNIT and is converted to m/s^2 on read, UNIT one of "
+                        f"{', '.join(ACCELERATION_UNIT_NAMES)} (g: standard gravity, 9.80665 m/s^2), e.g. "
+                        "--channel ring2.tan0=a1:g. With --channel only the columns named are read. The unit "
+                        "follows the last ':'; name a column whose name holds ':' by its 0-based position")
     g.add_argument("--columns", metavar="A,B,...", help="column names for a CSV without a header row")
     g.add_argument("--time-column", metavar="NAME", help="a CSV column of time in s")
     g.add_argument("--variable", metavar="NAME", help="the array of a .mat file to read")
@@ -185,18 +189,45 @@ def _add_extraction_args(p) -> None:
     g.add_argument("--channels", metavar="A,B", help="channels to use (default all)")
 
 
+#: The units ``--channel NAME=COLUMN:UNIT`` converts to m/s^2 (planetvib.data._base.ACCELERATION_UNITS,
+#: without importing the readers to build the parser; a test checks that both say the same).
+ACCELERATION_UNIT_NAMES = ("g", "m/s^2", "mm/s^2")
+
+
+def _channel_map(items) -> tuple[dict[str, str], dict[str, str]]:
+    """``--channel NAME=COLUMN[:UNIT]`` as the readers' ``channels`` and ``channel_units``.
+
+    The unit follows the last ``:`` and must be one of :data:`ACCELERATION_UNIT_NAMES`, checked here,
+    before any file is read, so that a mistyped unit is one error, not a reason per skipped file.
+    """
+    channels: dict[str, str] = {}
+    units: dict[str, str] = {}
+    for item in items:
+        name, sep, rest = (x.strip() for x in item.partition("="))
+        column, colon, unit = (x.strip() for x in rest.rpartition(":")) if ":" in rest else (rest, "", "")
+        if not sep or not name or not column or (colon and not unit):
+            raise ConfigError("--channel", item, "NAME=COLUMN or NAME=COLUMN:UNIT (e.g. ring2.ax=a1, ring2.tan0=a1:g)")
+        if name in channels:
+            raise ConfigError("--channel", item, f"one column per channel; {name!r} is given twice")
+        if colon and unit not in ACCELERATION_UNIT_NAMES:
+            raise ConfigError(f"--channel {item}", unit, "a unit of acceleration: one of "
+                              f"{', '.join(ACCELERATION_UNIT_NAMES)} (converted to m/s^2)",
+                              hint="the unit follows the last ':' of NAME=COLUMN:UNIT; name a column whose name "
+                                   "holds ':' by its 0-based position")
+        channels[name] = column
+        if colon:
+            units[name] = unit
+    return channels, units
+
+
 def _read_options(args) -> dict:
     opts = {}
     if args.sample_rate is not None:
         opts["sample_rate"] = args.sample_rate
     if args.channel:
-        m = {}
-        for item in args.channel:
-            if "=" not in item:
-                raise ConfigError("--channel", item, "NAME=COLUMN (e.g. ring2.ax=a1)")
-            k, v = item.split("=", 1)
-            m[k.strip()] = v.strip()
-        opts["channels"] = m
+        opts["channels"], units = _channel_map(args.channel)
+        if units:
+            opts["channel_units"] = units
     if args.columns:
         opts["columns"] = [c.strip() for c in args.columns.split(",")]
     for key in ("time_column", "variable", "topic"):
@@ -500,12 +531,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run on a dask.distributed cluster")
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    ins = sub.add_parser("inspect", help="describe a recording or a dataset folder",
+    ins = sub.add_parser("inspect", help="describe a recording, a dataset folder or a model file",
                          description="Describe a recording (channels and units, duration, sample rate, labels, "
-                                     "whether it was truncated) or a dataset folder (runs per class and speed, "
+                                     "whether it was truncated), a dataset folder (runs per class and speed, "
                                      "a histogram of the runs' nominal input speeds, missing or failed runs, "
-                                     "total duration and size).")
-    ins.add_argument("path", metavar="FILE_OR_DATASET", help="a recording or a dataset folder")
+                                     "total duration and size) or a model file (MODEL.skops: from its card, the "
+                                     "channels the model needs with their quantity, unit and place, its encoders "
+                                     "by member, its trained speeds).")
+    ins.add_argument("path", metavar="FILE_OR_DATASET", help="a recording, a dataset folder or a MODEL.skops")
     ins.add_argument("--json", action="store_true", help="print JSON")
 
     dm = sub.add_parser("demo", help="the main job on built-in defaults: dataset, features, detector, a fresh score",
@@ -572,7 +605,11 @@ def build_parser() -> argparse.ArgumentParser:
                                     "A model that uses shaft-encoder features (enc.*, te.*; see its card's "
                                     "sensor_needs) needs the recordings' encoders: planetvib recordings carry "
                                     "them; name them with --encoder NAME=COLUMN --encoder-lines N in a CSV file, "
-                                    "or --joint JOINT=MEMBER in a ROS 2 JointState bag.")
+                                    "or --joint JOINT=MEMBER in a ROS 2 JointState bag. A model's accelerometer "
+                                    "channels (ring2.tan0: tangential acceleration, m/s^2, ring 2 rim at 0 deg; "
+                                    "'planetvib inspect MODEL.skops' lists them) are named in a CSV, WAV, MATLAB "
+                                    "or NPY file with --channel NAME=COLUMN:UNIT, which converts g, m/s^2 or "
+                                    "mm/s^2 to m/s^2; a file without them is refused with the exact options.")
     sc.add_argument("inputs", nargs="+", metavar="FILE", help="recordings to score")
     sc.add_argument("--model", required=True, metavar="MODEL.skops", help="a model from planetvib train")
     out = sc.add_mutually_exclusive_group()
@@ -678,8 +715,9 @@ _KINEMATICS_FLAGS = {"preset": "--preset", "speed_rad_s": "--speed", "mesh_hz": 
                      "planet_hz": "--planet-hz"}
 _READ_FLAGS = {"sample_rate": "--sample-rate", "columns": "--columns", "time_column": "--time-column",
                "variable": "--variable", "topic": "--topic", "joints": "--joint", "encoders": "--encoder",
-               "encoder_lines": "--encoder-lines"}
-#: How a file's sensors are mapped, for the message of a model's missing sensors (any command)
+               "encoder_lines": "--encoder-lines", "channel_units": "--channel NAME=COLUMN:UNIT"}
+#: How a file's sensors are mapped, for the message of a model's missing sensors (any command); the
+#: message writes a channel's flag once per channel, NAME replaced by the channel
 _SENSOR_MAP_FLAGS = {**_READ_FLAGS, "channels": "--channel NAME=COLUMN"}
 _EXTRACTION_FLAGS = {"window_revs": "--window-revs", "window_s": "--window-s", "sidebands": "--sidebands",
                      "channels": "--channels"}
@@ -1045,10 +1083,43 @@ def _print_speed_histogram(h: dict | None, width: int = 30) -> None:
         print(f"    {name:<{pad}}  {bar:<{width}} {b['runs']}{done}")
 
 
+def _needs_lines(card: dict) -> list[str]:
+    """``channel ring2.tan0: tangential acceleration, m/s^2, ring 2 rim at 0 deg``, one line per channel and
+    encoder a model card says the model needs (older cards too: planetvib.detect._model.card_sensors)."""
+    from planetvib.detect._model import card_sensors
+    from planetvib.detect._sensors import sensor_text
+    needs = card_sensors(card)
+    return ([f"  channel {d['name']}: {sensor_text(d)}" for d in needs.get("accel", {}).get("described", [])]
+            + [f"  encoder {d['name']}: {sensor_text(d)}" for d in needs.get("encoders", {}).get("described", [])]
+            + [f"  feature {n}: the measured input speed (tachometer or input encoder)"
+               for n in needs.get("shared", {}).get("features", [])])
+
+
+def _inspect_model(path: Path, as_json: bool) -> int:
+    """``inspect MODEL.skops``: what its card says, first what the model needs of a recording."""
+    from planetvib.detect._files import read_card
+    from planetvib.detect._model import card_sensors
+    card = read_card(path)
+    if as_json:
+        print(json.dumps({**card, "sensor_needs": card_sensors(card)}, indent=1, default=str))
+        return 0
+    classes = ", ".join(map(str, card.get("classes") or []))
+    print(f"{path}: {card.get('selected_model')} model of {card.get('target')} ({classes}), trained "
+          f"{card.get('created')} with planetvib {card.get('planetvib_version')}")
+    print(f"  sensors: {card.get('sensors', 'all')}; a recording must give:")
+    for line in _needs_lines(card):
+        print("  " + line)
+    rng = card.get("trained_speed_range_rad_s")
+    print(f"  trained speeds: {rng[0]:.6g}-{rng[1]:.6g} rad/s" if rng else "  trained speeds: unknown")
+    return 0
+
+
 @command("inspect")
 def _cmd_inspect(args) -> int:
     import warnings
     from planetvib.data import dataset_summary, is_dataset
+    if str(args.path).lower().endswith(".skops"):
+        return _inspect_model(Path(args.path), args.json)
     if is_dataset(args.path):
         d = dataset_summary(args.path)
         if args.json:
@@ -1146,6 +1217,33 @@ def _cmd_features(args) -> int:
     return 0
 
 
+def _file_columns(path, args) -> list[str] | None:
+    """The signal columns of ``path`` as the readers see them without ``--channel`` (None if unreadable)."""
+    import warnings
+    from planetvib.data import read_recording
+    opts = {k: v for k, v in _read_options(args).items() if k not in ("channels", "channel_units")}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return list(read_recording(path, **opts).channels)
+    except PlanetvibError:
+        return None
+
+
+def _score_files(tm, df, args) -> list[dict]:
+    """``tm.score_files(df)``; a file that lacks the model's channels while ``--channel`` picked some of its
+    columns is read once more, to offer all of its columns in the error (the table has the picked ones only)."""
+    from planetvib.detect import MissingSensorsError
+    try:
+        return tm.score_files(df)
+    except MissingSensorsError as exc:
+        if args.channel and "accel" in exc.lacking and "file" in df.columns and len(df):
+            columns = _file_columns(df["file"].iloc[0], args)
+            if columns:
+                exc.with_columns(columns)
+        raise
+
+
 @command("score")
 def _cmd_score(args) -> int:
     from planetvib.detect import TrainedModel, scores_frame
@@ -1161,7 +1259,7 @@ def _cmd_score(args) -> int:
         raise _nothing_readable(args.inputs, rep)
     for f, why in rep.skipped:
         print(f"planetvib score: skipped {f}: {_flags_in_text(str(why), FLAGS['score'])}", file=sys.stderr)
-    results = tm.score_files(df)
+    results = _score_files(tm, df, args)
     if args.json:
         print(json.dumps(results, indent=1, allow_nan=False, default=str))
     elif args.csv:
@@ -1205,6 +1303,8 @@ def _cmd_train(args) -> int:
     print(f"  sensors: {card['sensors']}; needs " + "; ".join(
         f"{kind} {', '.join(d.get('channels') or d.get('encoders') or d.get('features') or [])}"
         for kind, d in card["sensor_needs"].items()))
+    for line in _needs_lines(card):
+        print("  " + line)
     rng = card.get("trained_speed_range_rad_s")
     if rng:
         listed = card.get("trained_speeds_rad_s")

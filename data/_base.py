@@ -29,6 +29,9 @@ __all__ = ["Recording", "RecordingWarning"]
 UNKNOWN_UNIT = "unknown"
 """Unit of a channel whose file does not say what it measures."""
 
+FULL_SCALE_UNIT = "FS"
+"""Unit of WAV samples: fractions of digital full scale (±1 is the largest integer code)."""
+
 TACHO_NAME = "tacho"
 """A column or channel of this name (any case) is the tachometer, not a signal channel."""
 
@@ -38,6 +41,7 @@ CLI_FLAGS = {
     "sample_rate": "--sample-rate",
     "columns": "--columns",
     "channels": "--channel NAME=COLUMN",
+    "channel_units": "--channel NAME=COLUMN:UNIT",
     "variable": "--variable",
     "time_column": "--time-column",
     "speed_rad_s": "--speed",
@@ -46,6 +50,22 @@ CLI_FLAGS = {
     "encoders": "--encoder NAME=COLUMN",
     "encoder_lines": "--encoder-lines",
 }
+
+STANDARD_GRAVITY = 9.80665
+"""The standard acceleration of free fall g_n, m/s^2, exact by definition: the 3rd General Conference
+on Weights and Measures (CGPM, 1901, "Declaration on the unit of mass and on the definition of
+weight", 980.665 cm/s^2) and ISO 80000-3:2019, "Quantities and units - Part 3: Space and time"
+(standard acceleration of free fall, 9.806 65 m/s^2)."""
+
+ACCELERATION_UNITS = {"g": (STANDARD_GRAVITY, 1.0), "m/s^2": (1.0, 1.0), "mm/s^2": (1.0, 1000.0)}
+"""The units ``channel_units`` converts to m/s^2 on read, as ``(multiplier, divisor)``: a value ``x``
+becomes ``x * multiplier / divisor`` in float64.  Standard gravity multiplies (``x * 9.80665``, the
+one rounding of that product); mm/s^2 divides by 1000, the correctly rounded ``x / 1000``, where
+a multiplication by 0.001 (not exact in binary) would be off by one unit in the last place for
+some ``x``."""
+
+SI_ACCELERATION = "m/s^2"
+"""The unit of a channel converted with ``channel_units``."""
 
 DEFAULT_JOINT_LINES = DEFAULT_ENCODER_LINES
 """Lines per revolution of the virtual encoder made from a JointState angle,
@@ -264,6 +284,10 @@ class ReadOptions:
     channels : dict of str to str, or None
         ``{channel name: source column}``: which columns become channels, in
         this order, and what they are called.
+    channel_units : dict of str to str, or None
+        ``{channel name: unit}``: the unit a channel's column is recorded
+        in, one of :data:`ACCELERATION_UNITS`; the channel is converted to
+        m/s^2 on read.
     variable : str or None
         Which array of a MATLAB file holds the signal.
     time_column : str or None
@@ -294,6 +318,7 @@ class ReadOptions:
     joints: dict[str, str] | None = None
     encoders: dict[str, str] | None = None
     encoder_lines: int | None = None
+    channel_units: dict[str, str] | None = None
 
 
 def _positive(name: str, value: Any, what: str) -> float | None:
@@ -328,6 +353,7 @@ def make_options(
     joints: Mapping[str, str] | None = None,
     encoders: Mapping[str, str] | None = None,
     encoder_lines: int | None = None,
+    channel_units: Mapping[str, str] | None = None,
 ) -> ReadOptions:
     """Check the reader options once, whatever the format.
 
@@ -380,6 +406,7 @@ def make_options(
                 option_field("encoder_lines"), encoder_lines, "an integer number of lines per revolution >= 1, or None"
             )
         encoder_lines = int(encoder_lines)
+    channel_units = _channel_units(channel_units, channels)
     return ReadOptions(
         sample_rate=_positive("sample_rate", sample_rate, "sample rate in Hz"),
         columns=columns,
@@ -391,7 +418,47 @@ def make_options(
         joints=joints,
         encoders=encoders,
         encoder_lines=encoder_lines,
+        channel_units=channel_units,
     )
+
+
+def _units_expected() -> str:
+    return "a unit of acceleration: one of " + ", ".join(ACCELERATION_UNITS) + f" (converted to {SI_ACCELERATION})"
+
+
+def _channel_units(value: Any, channels: Mapping[str, str] | None) -> dict[str, str] | None:
+    """``channel_units`` checked: known units, and channels that ``channels`` (when given) reads."""
+    units = _mapping("channel_units", value, "{channel name: unit}", '{"ring2.tan0": "g"}', "ring2.tan0=a1:g")
+    if units is None:
+        return None
+    for name, unit in units.items():
+        if unit not in ACCELERATION_UNITS:
+            raise ConfigError(f"{option_field('channel_units')}[{name!r}]", unit, _units_expected())
+    if channels is not None:
+        signals = [n for n in channels if n != TACHO_NAME]
+        extra = [n for n in units if n not in signals]
+        if extra:
+            raise ConfigError(f"{option_field('channel_units')}[{extra[0]!r}]", units[extra[0]],
+                              f"the unit of a signal channel that channels= reads: {signals}")
+    tacho = [n for n in units if n.lower() == TACHO_NAME]
+    if channels is None and tacho:
+        raise ConfigError(f"{option_field('channel_units')}[{tacho[0]!r}]", units[tacho[0]],
+                          "the unit of a signal channel (the tachometer is a pulse train, not an acceleration)")
+    return units
+
+
+def convert_acceleration(values: np.ndarray, unit: str) -> np.ndarray:
+    """``values`` recorded in ``unit`` (one of :data:`ACCELERATION_UNITS`) in m/s^2, float64.
+
+    Examples
+    --------
+    >>> convert_acceleration(np.array([1.0, -0.5]), "g")
+    array([ 9.80665  , -4.903325])
+    >>> convert_acceleration(np.array([1500.0]), "mm/s^2")
+    array([1.5])
+    """
+    multiplier, divisor = ACCELERATION_UNITS[unit]
+    return np.asarray(values, dtype=np.float64) * multiplier / divisor
 
 
 def _mapping(name: str, value: Any, what: str, example: str, flag_example: str) -> dict[str, str] | None:
@@ -532,6 +599,30 @@ def select_columns(
     return Selection(channels=chosen, tacho=tacho)
 
 
+def _converted_units(path: Path, selection: Selection, units: Sequence[str], options: ReadOptions) -> list[str]:
+    """The channels' units after ``channel_units``: m/s^2 where converted, else as the file records them.
+
+    A unit the file itself declares (a ROS 2 Imu's m/s^2 or rad/s) is a fact: ``channel_units`` may
+    only repeat it.  A file's ``"unknown"`` or ``"FS"`` (the number as recorded) takes any unit of
+    :data:`ACCELERATION_UNITS`.
+    """
+    given = options.channel_units or {}
+    names = [name for name, _ in selection.channels]
+    extra = [n for n in given if n not in names]
+    if extra:
+        raise ConfigError(f"{option_field('channel_units')}[{extra[0]!r}]", given[extra[0]],
+                          f"the unit of one of the channels of {path}: {names}")
+    out = []
+    for name, i in selection.channels:
+        declared = units[i]
+        if name in given and declared not in (UNKNOWN_UNIT, FULL_SCALE_UNIT, given[name]):
+            raise ConfigError(f"{option_field('channel_units')}[{name!r}]", given[name],
+                              f"{declared!r}, the unit {path} records for it, or no unit",
+                              hint="a unit the file declares is not converted again")
+        out.append(SI_ACCELERATION if name in given else declared)
+    return out
+
+
 def build_recording(
     path: Path,
     *,
@@ -571,10 +662,19 @@ def build_recording(
     encoders : dict of str to EncoderTrack, optional
         The file's shaft encoders, by name.
 
+    Returns
+    -------
+    Recording
+        The channels of ``options.channel_units`` converted to m/s^2
+        (:func:`convert_acceleration`), their unit ``"m/s^2"``.
+
     Raises
     ------
     RecordingError
         If the file holds no samples.
+    ConfigError
+        If ``options.channel_units`` names a channel the selection does not
+        read, or contradicts a unit the file declares.
     """
     n = len(columns[selection.channels[0][1]])
     if n == 0:
@@ -582,12 +682,16 @@ def build_recording(
     samples = np.empty((n, len(selection.channels)), dtype=np.float64)
     for j, (_, i) in enumerate(selection.channels):
         samples[:, j] = columns[i]  # any numeric dtype -> float64 in the one copy
+    channel_units = _converted_units(path, selection, units, options)
+    for j, (name, _) in enumerate(selection.channels):
+        if name in (options.channel_units or {}):
+            samples[:, j] = convert_acceleration(samples[:, j], options.channel_units[name])
     tacho = None if selection.tacho is None else np.array(columns[selection.tacho], dtype=np.float64)
     return Recording(
         path=path,
         sample_rate=sample_rate,
         channels=[name for name, _ in selection.channels],
-        units=[units[i] for _, i in selection.channels],
+        units=channel_units,
         samples=samples,
         tacho=tacho,
         tacho_rate=None if tacho is None else sample_rate,

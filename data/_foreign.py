@@ -36,6 +36,7 @@ from planetvib.errors import ConfigError, RecordingError
 
 from ._base import (
     CLI_FLAGS,
+    FULL_SCALE_UNIT,
     UNKNOWN_UNIT,
     ReadOptions,
     Recording,
@@ -70,9 +71,6 @@ TIME_COLUMN_NAMES = ("t", "time", "time_s", "timestamp")
 
 MAT_RATE_NAMES = ("fs", "sample_rate", "samplerate", "sampling_rate", "sr", "srate")
 """Names (any case) of a scalar MATLAB variable that holds the sample rate in Hz."""
-
-FULL_SCALE_UNIT = "FS"
-"""Unit of WAV samples: fractions of digital full scale (±1 is the largest integer code)."""
 
 RATE_TOLERANCE = 0.01
 """Time stamps within 1 % of a uniform grid count as uniform."""
@@ -814,6 +812,7 @@ def read_csv_recording(
     channels: dict[str, str] | None = None,
     time_column: str | None = None,
     speed_rad_s: float | None = None,
+    channel_units: dict[str, str] | None = None,
 ) -> Recording:
     """Read delimited text (``.csv``, ``.txt``, ``.tsv``, each optionally ``.gz``).
 
@@ -845,12 +844,19 @@ def read_csv_recording(
         ``start_ns`` its first value.
     speed_rad_s : float, optional
         Input speed, rad/s, stored as the label ``speed_rad_s``.
+    channel_units : dict of str to str, optional
+        ``{channel: unit}`` (``--channel NAME=COLUMN:UNIT``): the unit a
+        channel's column is recorded in, ``"g"`` (standard gravity,
+        9.80665 m/s^2 exactly), ``"m/s^2"`` or ``"mm/s^2"``; the channel is
+        converted to m/s^2 on read and its unit is ``"m/s^2"``.  Keyed by
+        channel name: the name in ``channels``, else the column's own.
 
     Returns
     -------
     Recording
         Every column except the time column and ``tacho`` becomes a channel
-        (unit ``"unknown"``), unless ``channels`` says otherwise.
+        (unit ``"unknown"``, or ``"m/s^2"`` where ``channel_units`` converted
+        it), unless ``channels`` says otherwise.
 
     Raises
     ------
@@ -861,10 +867,32 @@ def read_csv_recording(
         cells are never dropped or filled, the module's decision).
     ConfigError
         If the sample rate is missing (the message says "sample rate" and
-        ``--sample-rate``) or an option names a column the file lacks.
+        ``--sample-rate``), an option names a column the file lacks, or a
+        unit of ``channel_units`` is not one of ``g``, ``m/s^2``, ``mm/s^2``.
+
+    Examples
+    --------
+    Two accelerometers on ring 2, one recorded in g and one in mm/s^2:
+
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "rig.csv"
+    ...     _ = path.write_text("a1,a2\\n0.5,1000\\n-1,250\\n")
+    ...     rec = read_csv_recording(path, sample_rate=2560.0,
+    ...                              channels={"ring2.tan0": "a1", "ring2.rad0": "a2"},
+    ...                              channel_units={"ring2.tan0": "g", "ring2.rad0": "mm/s^2"})
+    >>> rec.channels, rec.units
+    (['ring2.tan0', 'ring2.rad0'], ['m/s^2', 'm/s^2'])
+    >>> rec.samples.tolist()
+    [[4.903325, 1.0], [-9.80665, 0.25]]
+    >>> read_csv_recording(path, sample_rate=2560.0, channel_units={"a1": "G"})
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: channel_units (...)['a1']: got 'G', expected ... one of g, m/s^2, mm/s^2 ...
     """
     options = make_options(
-        sample_rate=sample_rate, columns=columns, channels=channels, time_column=time_column, speed_rad_s=speed_rad_s
+        sample_rate=sample_rate, columns=columns, channels=channels, time_column=time_column,
+        speed_rad_s=speed_rad_s, channel_units=channel_units,
     )
     return _read_csv(path, stacklevel=3, options=options)
 
@@ -876,6 +904,7 @@ def read_wav_recording(
     columns: list[str] | None = None,
     channels: dict[str, str] | None = None,
     speed_rad_s: float | None = None,
+    channel_units: dict[str, str] | None = None,
 ) -> Recording:
     """Read a WAV file (integer PCM of 8 to 64 bits, or float; any channel count).
 
@@ -891,6 +920,8 @@ def read_wav_recording(
         ``{channel: column}``, as for :func:`read_csv_recording`.
     speed_rad_s : float, optional
         Input speed, rad/s, stored as the label ``speed_rad_s``.
+    channel_units : dict of str to str, optional
+        ``{channel: unit}``, converted to m/s^2, as for :func:`read_csv_recording`.
 
     Returns
     -------
@@ -907,7 +938,10 @@ def read_wav_recording(
     ConfigError
         If ``sample_rate`` contradicts the header.
     """
-    options = make_options(sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s)
+    options = make_options(
+        sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,
+        channel_units=channel_units,
+    )
     return _read_wav(path, stacklevel=3, options=options)
 
 
@@ -919,6 +953,7 @@ def read_mat_recording(
     columns: list[str] | None = None,
     channels: dict[str, str] | None = None,
     speed_rad_s: float | None = None,
+    channel_units: dict[str, str] | None = None,
 ) -> Recording:
     """Read a MATLAB MAT-file of version 4, 5 or 7 (``scipy.io.loadmat``).
 
@@ -943,6 +978,8 @@ def read_mat_recording(
         ``{channel: column}``, as for :func:`read_csv_recording`.
     speed_rad_s : float, optional
         Input speed, rad/s, stored as the label ``speed_rad_s``.
+    channel_units : dict of str to str, optional
+        ``{channel: unit}``, converted to m/s^2, as for :func:`read_csv_recording`.
 
     Returns
     -------
@@ -960,7 +997,8 @@ def read_mat_recording(
         rate is missing or contradicts the file.
     """
     options = make_options(
-        variable=variable, sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s
+        variable=variable, sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,
+        channel_units=channel_units,
     )
     return _read_mat(path, stacklevel=3, options=options)
 
@@ -972,6 +1010,7 @@ def read_npy_recording(
     columns: list[str] | None = None,
     channels: dict[str, str] | None = None,
     speed_rad_s: float | None = None,
+    channel_units: dict[str, str] | None = None,
 ) -> Recording:
     """Read a NumPy ``.npy`` array (``numpy.load`` with ``allow_pickle=False``).
 
@@ -988,6 +1027,8 @@ def read_npy_recording(
         ``{channel: column}``, as for :func:`read_csv_recording`.
     speed_rad_s : float, optional
         Input speed, rad/s, stored as the label ``speed_rad_s``.
+    channel_units : dict of str to str, optional
+        ``{channel: unit}``, converted to m/s^2, as for :func:`read_csv_recording`.
 
     Returns
     -------
@@ -1002,5 +1043,8 @@ def read_npy_recording(
     ConfigError
         If ``sample_rate`` is missing (the message says "sample rate" and ``--sample-rate``).
     """
-    options = make_options(sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s)
+    options = make_options(
+        sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,
+        channel_units=channel_units,
+    )
     return _read_npy(path, stacklevel=3, options=options)

@@ -1330,6 +1330,7 @@ def read_recording(
     joints: dict[str, str] | None = None,
     encoders: dict[str, str] | None = None,
     encoder_lines: int | None = None,
+    channel_units: dict[str, str] | None = None,
 ) -> Recording:
     """Read a recording of any kind planetvib knows: MCAP, CSV, WAV, MATLAB, NPY.
 
@@ -1357,6 +1358,14 @@ def read_recording(
         columns, in this order, under these names (``{"ring2.ax": "a1"}``).
         A column is a name or a 0-based position.  The name ``tacho`` makes
         its column the tachometer.  Ignored for planetvib MCAP files.
+    channel_units : dict of str to str, optional
+        ``{channel: unit}`` (``--channel NAME=COLUMN:UNIT``): the unit of a
+        channel's column, converted to m/s^2 on read: ``"g"`` (standard
+        gravity, exactly 9.80665 m/s^2, CGPM 1901 and ISO 80000-3),
+        ``"m/s^2"`` or ``"mm/s^2"``; the channel's unit is then ``"m/s^2"``.
+        Keyed by channel name (the name in ``channels``, else the column's
+        own).  A unit the file declares (a ROS 2 Imu) may only be repeated.
+        Ignored for planetvib MCAP files, which record their units.
     variable : str, optional
         The MATLAB variable that holds the signal (``--variable``; ``s.x``
         for a struct field); required when the file holds several arrays.
@@ -1402,12 +1411,32 @@ def read_recording(
         variable, topic or joint the file does not have (the message lists
         those it has), or is missing (the message names it: "sample rate" and
         ``--sample-rate``, ``--variable``, ``--topic``, ``--encoder-lines``).
+        A unit of ``channel_units`` that is not one of ``g``, ``m/s^2``,
+        ``mm/s^2`` is refused before the file is read (the message names the
+        channel, the unit and those accepted).
 
     Warns
     -----
     RecordingWarning
         If the file is truncated (the message says how much was recovered),
         or its time stamps have gaps or jitter.
+
+    Examples
+    --------
+    A CSV of two accelerometers on ring 2's rim, at 0 deg in g and at 90 deg
+    in mm/s^2, read in m/s^2:
+
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "rig.csv"
+    ...     _ = path.write_text("a1,a2\\n0.5,1000\\n-1,250\\n")
+    ...     rec = read_recording(path, sample_rate=2560.0,
+    ...                          channels={"ring2.tan0": "a1", "ring2.tan90": "a2"},
+    ...                          channel_units={"ring2.tan0": "g", "ring2.tan90": "mm/s^2"})
+    >>> rec.channels, rec.units
+    (['ring2.tan0', 'ring2.tan90'], ['m/s^2', 'm/s^2'])
+    >>> rec.channel("ring2.tan0").tolist(), rec.channel("ring2.tan90").tolist()
+    ([4.903325, -9.80665], [1.0, 0.25])
     """
     options = make_options(
         sample_rate=sample_rate,
@@ -1420,6 +1449,7 @@ def read_recording(
         joints=joints,
         encoders=encoders,
         encoder_lines=encoder_lines,
+        channel_units=channel_units,
     )
     p, _ = _check_file(path)
     with _open(p) as f:
@@ -1451,6 +1481,7 @@ def read_mcap(
     speed_rad_s: float | None = None,
     joints: dict[str, str] | None = None,
     encoder_lines: int | None = None,
+    channel_units: dict[str, str] | None = None,
 ) -> Recording:
     """Read an MCAP recording: planetvib's own blocks, or a ROS 2 IMU topic.
 
@@ -1491,6 +1522,10 @@ def read_mcap(
         angles become virtual encoders (see :func:`read_recording`).
     encoder_lines : int, optional
         Lines per revolution of those virtual encoders, default 1024.
+    channel_units : dict of str to str, optional
+        ``{channel: unit}``, as for :func:`read_recording`: an Imu channel
+        declares its unit (m/s^2, rad/s), which this may only repeat.
+        Ignored for planetvib files.
 
     Returns
     -------
@@ -1527,6 +1562,7 @@ def read_mcap(
         topic=topic,
         joints=joints,
         encoder_lines=encoder_lines,
+        channel_units=channel_units,
     )
     return _read_mcap(path, stacklevel=3, options=options)
 

@@ -22,11 +22,11 @@ from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regres
 from ._domain import domain_card, file_verdict, fit_domain, speed_check, speed_domain, window_checks
 from ._files import CARD_VERSION, FORMAT, card_path, load_bundle, sha256
 from ._patterns import PATTERN_LABELS, PatternRegressor, class_edges
-from ._sensors import missing_features_error, sensor_columns, sensor_needs
+from ._sensors import describe_channel, describe_encoder, missing_features_error, sensor_columns, sensor_needs
 from ._speed import run_speeds
 from ._table import FEATURE_RULE, MEASURED_SPEED, Prepared, as_matrix, finite_or_nan, prepare, training_summary
 
-__all__ = ["TrainedModel", "train", "scores_frame"]
+__all__ = ["TrainedModel", "train", "scores_frame", "card_sensors"]
 
 PROB_PREFIX = "prob_"
 
@@ -41,6 +41,31 @@ def _versions() -> dict:
     from planetvib import __version__
     return {"planetvib_version": __version__, "sklearn_version": sklearn.__version__,
             "skops_version": skops.__version__, "numpy_version": np.__version__}
+
+
+def card_sensors(card: dict) -> dict:
+    """What a model card says the model needs of a recording: its ``sensor_needs``, with each channel
+    and encoder described (quantity, unit, place; ``"described"``, :func:`~._sensors.sensor_needs`).
+
+    A card from before the descriptions has them made here from its channel and encoder names; one
+    from before ``sensor_needs`` has it made from its ``feature_names``.  The card is not changed.
+
+    Examples
+    --------
+    >>> old = {"sensor_needs": {"accel": {"channels": ["ring2.tan0"], "families": ["ring2.tan0.*"], "n_features": 1}}}
+    >>> card_sensors(old)["accel"]["described"][0]["place"]
+    'ring 2 rim at 0 deg'
+    >>> card_sensors({"feature_names": ["enc.sun.ias.rms"]})["encoders"]["described"][0]["quantity"]
+    'edge times of an incremental encoder'
+    """
+    needs = card.get("sensor_needs")
+    if not isinstance(needs, dict):
+        return sensor_needs(card.get("feature_names") or [])
+    out = {kind: dict(entry) for kind, entry in needs.items() if isinstance(entry, dict)}
+    for kind, key, describe in (("accel", "channels", describe_channel), ("encoders", "encoders", describe_encoder)):
+        if kind in out and not isinstance(out[kind].get("described"), list):
+            out[kind]["described"] = [describe(str(n)) for n in out[kind].get(key) or []]
+    return out
 
 
 def _none_if_nan(v):
@@ -301,6 +326,8 @@ class TrainedModel:
         if card.get("sklearn_version") not in (None, v):
             warnings.warn(f"{path}: trained with scikit-learn {card['sklearn_version']}, running {v}; "
                           "predictions may differ slightly", stacklevel=2)
+        # an older card's needs, described as today's are (the file is not changed)
+        card = {**card, "sensor_needs": card_sensors(card)}
         return cls(classifier=bundle["classifier"], regressor=bundle["regressor"], domain=bundle["domain"],
                    feature_names=bundle["feature_names"], classes=bundle["classes"], card=card)
 
@@ -514,8 +541,12 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
         ``feature_families`` (``df.attrs["families"]`` of the feature stage),
         ``sensors`` (the set), ``sensor_needs`` (per kind of sensor, what a
         recording must give: ``{"accel": {"channels", "families",
-        "n_features"}, "encoders": {"encoders", "families", "n_features"}}``,
-        the kinds the model uses only; see
+        "n_features", "described"}, "encoders": {"encoders", "families",
+        "n_features", "described"}}``, the kinds the model uses only;
+        ``described`` lists per channel its quantity, unit and place, e.g.
+        ``{"name": "ring2.tan0", "quantity": "tangential acceleration",
+        "unit": "m/s^2", "place": "ring 2 rim at 0 deg"}``, and per encoder
+        the member it sits on; see
         :func:`~planetvib.detect._sensors.sensor_needs`),
         ``group_column``, ``training_data``, ``trained_speed_range_rad_s``
         ([min, max] of the training runs' speeds in rad/s, a run's speed the

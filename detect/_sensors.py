@@ -26,8 +26,9 @@ from planetvib.errors import ConfigError, ModelError
 
 from ._table import _short, feature_columns
 
-__all__ = ["SENSOR_SETS", "SET_HEADS", "ENCODER_PREFIXES", "SHARED_FEATURES", "SENSOR_WORDS", "sensor_of", "select_sensors",
-           "sensor_columns", "accel_channel", "encoder_names", "sensor_needs", "MissingSensorsError",
+__all__ = ["SENSOR_SETS", "SET_HEADS", "ENCODER_PREFIXES", "SHARED_FEATURES", "SENSOR_WORDS", "sensor_of",
+           "select_sensors", "sensor_columns", "accel_channel", "encoder_names", "describe_channel",
+           "describe_encoder", "sensor_text", "accepted_units", "sensor_needs", "MissingSensorsError",
            "missing_features_error"]
 
 #: The sensor sets a model can be restricted to.
@@ -178,6 +179,84 @@ def encoder_names(name: str) -> tuple[str, ...]:
     return (a, b) if sep and a and b else (pair,)
 
 
+# ------------------------------------------------------------ what a channel is
+#: The quantity (and unit, and place) of a channel whose name planetvib does not know: a user's column.
+UNKNOWN = "unknown"
+#: The unit of such a channel: whatever the file recorded (planetvib does not convert it).
+AS_RECORDED = "as recorded"
+
+_RIM = re.compile(r"^(?P<member>[A-Za-z]\w*)\.(?P<kind>tan|rad)(?P<deg>0|[1-9]\d{0,2})$")
+_RIGID = {"alpha_z": ("angular acceleration", "rad/s^2", "{m} (rigid body)"),
+          "ax": ("acceleration along fixed X", "m/s^2", "{m} centre"),
+          "ay": ("acceleration along fixed Y", "m/s^2", "{m} centre")}
+#: sensor_msgs/msg/Imu: linear_acceleration (m/s^2) and angular_velocity (rad/s) in the IMU's own frame
+_IMU = {f"imu.{q}{axis}": (f"{what} along the IMU's {axis} axis", unit, "the IMU (its own frame)")
+        for q, what, unit in (("a", "acceleration", "m/s^2"), ("w", "angular velocity", "rad/s")) for axis in "xyz"}
+
+
+def _member_words(member: str) -> str:
+    """``ring 2`` of ``ring2``: a member's name as a person reads it."""
+    m = re.match(r"^(?P<word>[A-Za-z_]*[A-Za-z])(?P<number>\d+)$", member)
+    return f"{m['word']} {m['number']}" if m else member
+
+
+def describe_channel(name: str) -> dict:
+    """What a vibration channel measures, by its name: ``{"name", "quantity", "unit", "place"}``.
+
+    The channels of a simulated run: ``<member>.tan<deg>`` and
+    ``<member>.rad<deg>``, the tangential and radial acceleration (m/s^2)
+    of an accelerometer on the outer radius of the member's rim at ``deg``
+    whole degrees of the fixed frame (issue 16); ``<member>.alpha_z``, the
+    member's rigid-body angular acceleration (rad/s^2); ``<member>.ax``,
+    ``<member>.ay``, the acceleration of its centre along the fixed X and Y
+    axes (m/s^2).  A ROS 2 Imu's ``imu.ax`` ... ``imu.wz`` are those of
+    ``sensor_msgs/msg/Imu``, in the IMU's own frame.  Any other name (a
+    user's column) is of quantity :data:`UNKNOWN`, unit :data:`AS_RECORDED`.
+
+    Examples
+    --------
+    >>> describe_channel("ring2.tan0")
+    {'name': 'ring2.tan0', 'quantity': 'tangential acceleration', 'unit': 'm/s^2', 'place': 'ring 2 rim at 0 deg'}
+    >>> describe_channel("ring2.rad225")["quantity"], describe_channel("ring2.alpha_z")["unit"]
+    ('radial acceleration', 'rad/s^2')
+    >>> sensor_text(describe_channel("ring2.ax")), sensor_text(describe_channel("a1"))
+    ('acceleration along fixed X, m/s^2, ring 2 centre', 'quantity unknown, unit as recorded')
+    """
+    m = _RIM.match(name)
+    if m and int(m["deg"]) < 360:
+        what = "tangential" if m["kind"] == "tan" else "radial"
+        return {"name": name, "quantity": f"{what} acceleration", "unit": "m/s^2",
+                "place": f"{_member_words(m['member'])} rim at {int(m['deg'])} deg"}
+    member, _, tail = name.rpartition(".")
+    if name in _IMU:
+        quantity, unit, place = _IMU[name]
+    elif member and re.match(r"^[A-Za-z]\w*$", member) and tail in _RIGID:
+        quantity, unit, place = _RIGID[tail]
+        place = place.format(m=_member_words(member))
+    else:
+        quantity, unit, place = UNKNOWN, AS_RECORDED, UNKNOWN
+    return {"name": name, "quantity": quantity, "unit": unit, "place": place}
+
+
+def describe_encoder(member: str) -> dict:
+    """What a shaft encoder records, by the member it sits on (its name): ``{"name", "quantity", "unit", "place"}``.
+
+    Examples
+    --------
+    >>> sensor_text(describe_encoder("sun"))
+    'edge times of an incremental encoder, s, on member sun'
+    """
+    return {"name": member, "quantity": "edge times of an incremental encoder", "unit": "s",
+            "place": f"on member {member}"}
+
+
+def sensor_text(d: Mapping) -> str:
+    """``"tangential acceleration, m/s^2, ring 2 rim at 0 deg"``: a description of :func:`describe_channel` in words."""
+    if d.get("quantity") == UNKNOWN:
+        return f"quantity unknown, unit {d.get('unit', AS_RECORDED)}"
+    return f"{d['quantity']}, {d['unit']}, {d['place']}"
+
+
 def _family(name: str) -> str:
     """``enc.sun.*``, ``te.ring1-sun.*`` or ``ring2.ax.*``: the family pattern of one feature."""
     if sensor_of(name) == "shared":
@@ -200,8 +279,11 @@ def sensor_needs(names) -> dict:
         ["ring1", "sun"], "families": ["enc.ring1.*", "te.ring1-sun.*"],
         "n_features": m}, "shared": {"features": ["input.speed_rad_s"],
         "n_features": 1}}``; names in the order of first appearance.  The
-        shared features need no channel or encoder of their own (the
-        tachometer or the input encoder gives the speed).
+        accelerometer and encoder entries also hold ``"described"``: per
+        channel :func:`describe_channel`, per encoder
+        :func:`describe_encoder` (quantity, unit, place).  The shared
+        features need no channel or encoder of their own (the tachometer or
+        the input encoder gives the speed).
 
     Examples
     --------
@@ -225,6 +307,10 @@ def sensor_needs(names) -> dict:
         if fam not in entry["families"]:
             entry["families"].append(fam)
         entry["n_features"] += 1
+    if "accel" in out:
+        out["accel"]["described"] = [describe_channel(c) for c in out["accel"]["channels"]]
+    if "encoders" in out:
+        out["encoders"]["described"] = [describe_encoder(e) for e in out["encoders"]["encoders"]]
     return out
 
 
@@ -243,14 +329,27 @@ _MAPPING = {
                  ("joints", "joints={JOINT: MEMBER}", "for the joint angles of a ROS 2 JointState bag")],
 }
 _LINES = ("encoder_lines", "encoder_lines=N")
-_WORD = {"accel": "accelerometer channels", "encoders": "encoders"}
+#: The reader field that converts a channel to m/s^2, and the unit it converts to.
+_UNITS_FIELD, _SI_ACCEL = "channel_units", "m/s^2"
+
+
+def accepted_units() -> tuple[str, ...]:
+    """The units a reader converts to m/s^2 (``channel_units``, :data:`planetvib.data._base.ACCELERATION_UNITS`)."""
+    from planetvib.data._base import ACCELERATION_UNITS    # the readers' table: one list of units
+    return tuple(ACCELERATION_UNITS)
+
+
+def _some(n: int, one: str, many: str) -> str:
+    return one if n == 1 else many
 
 
 class MissingSensorsError(ModelError):
     """A feature table lacks features a model needs, said per sensor.
 
     The message names the sensors (encoders, accelerometer channels) whose
-    features are missing and how a reader is told where they are in a file.
+    features are missing, what each measures (quantity, unit, place:
+    :func:`describe_channel`, :func:`describe_encoder`), which channels the
+    table has, and how a reader is told where they are in a file.
 
     Attributes
     ----------
@@ -263,9 +362,14 @@ class MissingSensorsError(ModelError):
     lacking : dict
         Per kind of sensor with missing features: ``{"needed": [...],
         "absent": [...], "present": [...]}`` (channel or encoder names; an
-        absent one has no feature at all in the table).
+        absent one has no feature at all in the table); for ``"accel"`` also
+        ``"channels"``, every accelerometer channel the table has features of.
     n_files : int or None
         Files in the table (for the wording).
+    columns : list of str or None
+        The file's columns, when the caller read them (:meth:`with_columns`):
+        the columns the message offers to map.  None: the table's channels
+        that the model does not use.
     """
 
     def __init__(self, *, missing: list[str], n_model: int, needs: dict, lacking: dict, n_files: int | None):
@@ -274,36 +378,29 @@ class MissingSensorsError(ModelError):
         self.needs = needs
         self.lacking = lacking
         self.n_files = n_files
+        self.columns: list[str] | None = None
         super().__init__(self.with_flags(None))
+
+    def with_columns(self, columns) -> "MissingSensorsError":
+        """The same error, offering ``columns`` (the file's own, as read) to map; returns itself."""
+        self.columns = [str(c) for c in columns] if columns is not None else None
+        self.args = (self.with_flags(None),)
+        return self
 
     def with_flags(self, flags: Mapping[str, str] | None) -> str:
         """The message, naming the reader options by ``flags`` (API field -> command-line flag) where given.
 
         A flag without a metavar (``--encoder``) takes the API spelling's
-        (``--encoder NAME=COLUMN``, ``--encoder-lines N``).
+        (``--encoder NAME=COLUMN``, ``--encoder-lines N``).  The flags of
+        ``channels`` and ``channel_units`` (``--channel NAME=COLUMN``,
+        ``--channel NAME=COLUMN:UNIT``) are written once per channel to map,
+        ``NAME`` replaced by the channel.
         """
-        def opt(field: str, api: str) -> str:
-            if not flags or field not in flags:
-                return api
-            flag = flags[field]
-            return flag if " " in flag else f"{flag} {api.split('=', 1)[1].strip('{}').replace(': ', '=')}"
-
-        one = self.n_files == 1
         parts = []
         for kind in ("encoders", "accel"):
             d = self.lacking.get(kind)
-            if not d or not d["absent"]:
-                continue
-            has = "none" if not d["present"] else f"{_short(d['present'])} but not {_short(d['absent'])}"
-            how = []
-            for field, api, why in _MAPPING[kind]:
-                text = opt(field, api)
-                if field == "encoders":
-                    text += (" " if flags else " and ") + opt(*_LINES)
-                how.append(f"{text} {why}")
-            parts.append(f"the model needs the {_WORD[kind]} {_short(d['needed'])} (features "
-                         f"{_short(self.needs[kind]['families'])}); {'the file has' if one else 'the files have'} "
-                         f"{has}: map {'it' if len(d['absent']) == 1 else 'them'} with " + " or ".join(how))
+            if d and d["absent"]:
+                parts.append(self._encoder_text(d, flags) if kind == "encoders" else self._accel_text(d, flags))
         head = f"the feature table lacks {len(self.missing)} of the model's {self.n_model} features"
         shared = [n for n in self.missing if sensor_of(n) == "shared"]
         if shared:
@@ -313,9 +410,70 @@ class MissingSensorsError(ModelError):
             return head + ": " + "; ".join(parts)
         return (f"{head}: {_short(self.missing)}; extract features with the options used for training")
 
+    def _has(self) -> str:
+        return "the file has" if self.n_files == 1 else "the files have"
+
+    def _encoder_text(self, d: dict, flags) -> str:
+        has = "none" if not d["present"] else f"{_short(d['present'])} but not {_short(d['absent'])}"
+        how = []
+        for field, api, why in _MAPPING["encoders"]:
+            text = _option(flags, field, api)
+            if field == "encoders":
+                text += (" " if flags else " and ") + _option(flags, *_LINES)
+            how.append(f"{text} {why}")
+        needed = d["needed"]
+        return (f"the model needs the {_some(len(needed), 'encoder', 'encoders')} {_short(needed)} (edge times of "
+                f"an incremental encoder on {_some(len(needed), 'that member', 'each of those members')}; features "
+                f"{_short(self.needs['encoders']['families'])}); {self._has()} {has}: map "
+                f"{_some(len(d['absent']), 'it', 'them')} with " + " or ".join(how))
+
+    def _accel_text(self, d: dict, flags) -> str:
+        needed, absent = d["needed"], d["absent"]
+        there = d.get("channels", d["present"])
+        listed = _short([f"{c} [{sensor_text(describe_channel(c))}]" for c in needed])
+        has = "none" if not there else f"the channels {_short(there, 12)} but not {_short(absent)}"
+        linear = [c for c in absent if describe_channel(c)["unit"] == _SI_ACCEL]
+        columns = self.columns if self.columns is not None else [c for c in there if c not in needed]
+        whose = "the file's" if self.n_files == 1 else "the files'"
+        notes = [f"COLUMN one of {whose} columns {_short(columns, 12)}" if columns
+                 else f"COLUMN one of {whose} columns"]
+        if linear:
+            notes.append(f"UNIT one of {', '.join(accepted_units())}, converted to {_SI_ACCEL}; a column without a "
+                         "unit is read as recorded")
+        if d["present"]:
+            notes.append(f"{_option(flags, 'channels', 'channels={NAME: COLUMN}')} reads only the columns it names: "
+                         f"name {_short(d['present'])} with it too")
+        return (f"the model needs the accelerometer {_some(len(needed), 'channel', 'channels')} {listed} (features "
+                f"{_short(self.needs['accel']['families'])}); {self._has()} {has}: map "
+                f"{_some(len(absent), 'it', 'them')} with {_channel_options(flags, absent, linear)} "
+                f"({'; '.join(notes)}) {_MAPPING['accel'][0][2]}")
+
     def missing_of(self, kind: str) -> list[str]:
         """The missing features of one kind of sensor."""
         return [n for n in self.missing if sensor_of(n) == kind]
+
+
+def _option(flags, field: str, api: str) -> str:
+    """``api`` (``encoders={NAME: COLUMN}``) as the flag of ``field`` in ``flags`` (``--encoder NAME=COLUMN``)."""
+    if not flags or field not in flags:
+        return api
+    flag = flags[field]
+    return flag if " " in flag else f"{flag} {api.split('=', 1)[1].strip('{}').replace(': ', '=')}"
+
+
+def _channel_options(flags, absent: list[str], linear: list[str]) -> str:
+    """How to map the ``absent`` channels: one flag per channel, or the reader's two dicts.
+
+    ``linear``: those whose unit is m/s^2, which take a unit to convert from.
+    """
+    if flags and "channels" in flags:
+        plain = flags["channels"]
+        with_unit = flags.get(_UNITS_FIELD, plain)
+        return " ".join((with_unit if c in linear else plain).replace("NAME", c, 1) for c in absent)
+    text = "channels={" + ", ".join(f'"{c}": COLUMN' for c in absent) + "}"
+    if linear:
+        text += f" and {_UNITS_FIELD}={{" + ", ".join(f'"{c}": UNIT' for c in linear) + "}"
+    return text
 
 
 def missing_features_error(model_names, df) -> MissingSensorsError | None:
@@ -332,10 +490,12 @@ def missing_features_error(model_names, df) -> MissingSensorsError | None:
         if not any(sensor_of(n) == kind for n in missing):
             continue
         key = "channels" if kind == "accel" else "encoders"
-        there = set(have.get(kind, {}).get(key, []))
+        found = have.get(kind, {}).get(key, [])
         needed = needs[kind][key]
-        lacking[kind] = {"needed": needed, "absent": [x for x in needed if x not in there],
-                         "present": [x for x in needed if x in there]}
+        lacking[kind] = {"needed": needed, "absent": [x for x in needed if x not in found],
+                         "present": [x for x in needed if x in found]}
+        if kind == "accel":
+            lacking[kind]["channels"] = list(found)
     n_files = int(df["file"].nunique()) if "file" in df.columns else None
     return MissingSensorsError(missing=missing, n_model=len(model_names), needs=needs, lacking=lacking,
                                n_files=n_files)

@@ -112,6 +112,9 @@ def test_what_a_model_needs_per_sensor():
     assert encoder_names("enc.ring1.ias.p2-1c") == ("ring1",)
     assert encoder_names("te.ring1-sun.p-1c") == ("ring1", "sun")
     needs = sensor_needs(ACCEL + ENCODERS)
+    # "described" (quantity, unit, place of each): tests/test_channel_mapping.py
+    assert [d["name"] for d in needs["accel"].pop("described")] == ["ring2.ax", "ring2.alpha_z", "ring2.ay"]
+    assert [d["name"] for d in needs["encoders"].pop("described")] == ["ring1", "sun"]
     assert needs["accel"] == {"channels": ["ring2.ax", "ring2.alpha_z", "ring2.ay"],
                               "families": ["ring2.ax.*", "ring2.alpha_z.*", "ring2.ay.*"], "n_features": 3}
     assert needs["encoders"] == {"encoders": ["ring1", "sun"],
@@ -266,7 +269,8 @@ def test_score_without_the_encoders_names_them_and_the_mapping(table, both_model
     assert isinstance(err, ModelError)
     msg = str(err)
     assert msg.startswith("the feature table lacks 3 of the model's 6 features: the model needs the encoders "
-                          "ring1, sun (features enc.ring1.*, enc.sun.*, te.ring1-sun.*); the files have none")
+                          "ring1, sun (edge times of an incremental encoder on each of those members; features "
+                          "enc.ring1.*, enc.sun.*, te.ring1-sun.*); the files have none")
     assert "encoders={NAME: COLUMN} and encoder_lines=N for the edge-time columns (s) of a CSV file" in msg
     assert "joints={JOINT: MEMBER} for the joint angles of a ROS 2 JointState bag" in msg
     assert "accelerometer" not in msg
@@ -284,9 +288,10 @@ def test_score_with_one_encoder_says_which_is_missing(table, both_model):
 
 
 def test_score_without_the_accelerometers_names_the_channels(table, both_model):
-    with pytest.raises(MissingSensorsError, match=r"the model needs the accelerometer channels ring2\.ax, "
-                                                  r"ring2\.alpha_z, ring2\.ay \(features ring2\.ax\.\*.*\); the "
-                                                  r"files have none: map them with channels=\{NAME: COLUMN\}"):
+    with pytest.raises(MissingSensorsError, match=r"the model needs the accelerometer channels ring2\.ax \[.*\], "
+                                                  r"ring2\.alpha_z \[.*\], ring2\.ay \[.*\] \(features "
+                                                  r"ring2\.ax\.\*.*\); the files have none: map them with "
+                                                  r"channels=\{\"ring2\.ax\": COLUMN, "):
         both_model.predict(table.drop(columns=ACCEL))
 
 
