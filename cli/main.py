@@ -1099,6 +1099,9 @@ def _inspect_model(path: Path, as_json: bool) -> int:
     """``inspect MODEL.skops``: what its card says, first what the model needs of a recording."""
     from planetvib.detect._files import read_card
     from planetvib.detect._model import card_sensors
+    from planetvib.errors import ModelError
+    if not path.is_file():
+        raise ModelError(f"{path}: no such model file")
     card = read_card(path)
     if as_json:
         print(json.dumps({**card, "sensor_needs": card_sensors(card)}, indent=1, default=str))
