@@ -24,7 +24,7 @@ half-width ``pi / N`` the sum of the planets' windows is ``(1 + cos N
 
 Run::
 
-    python bench/positioned_spectrum.py [--speed 121] [--ecc-um 0] [--angle 0] [--duration 4] \\
+    python bench/positioned_spectrum.py [--speed 121] [--ecc-um 0,30] [--angle 0] [--duration 4] \\
         [--out docs/positioned_spectrum.png]
 """
 from __future__ import annotations
@@ -61,21 +61,14 @@ def envelope_ratio(x: np.ndarray, fs: float, f_m: float, f_pp: float) -> float:
     return line(fe, ae, f_pp, 0.5 * f_pp / 3) / float(env.mean())
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--speed", type=float, default=121.0, help="input speed, rad/s")
-    ap.add_argument("--ecc-um", type=float, default=0.0, help="eccentricity of every planet, µm")
-    ap.add_argument("--angle", type=int, default=0, help="accelerometer angle, deg")
-    ap.add_argument("--duration", type=float, default=4.0, help="recorded s")
-    ap.add_argument("--out", default="docs/positioned_spectrum.png")
-    args = ap.parse_args(argv)
-    from planetvib.sim import Scenario, load_preset, simulate
+def analyse(system, args, ecc: float):
+    """Simulate one level with and without the path; print its lines; return what the plot needs."""
+    from planetvib.sim import Scenario, simulate
     from planetvib.sim._accelerometer import ring_meshes
 
-    system = load_preset("paper_compound")
     runs = {}
     for path in ("planet-pass", "none"):
-        sc = Scenario(speed_rad_s=args.speed, eccentricity_um=args.ecc_um, duration_s=args.duration, encoders=(),
+        sc = Scenario(speed_rad_s=args.speed, eccentricity_um=ecc, duration_s=args.duration, encoders=(),
                       accelerometers_deg=(args.angle,), transfer_path=path)
         runs[path] = simulate(sc, system=system)
     res = runs["planet-pass"]
@@ -85,7 +78,7 @@ def main(argv=None) -> int:
     f_m = res.labels["mesh_hz"]
     f_pp = n * f_c
     name = f"ring2.tan{args.angle}"
-    print(f"{args.speed:g} rad/s, {args.ecc_um:g} µm, {name}: f_m {f_m:.2f} Hz, f_c {f_c:.3f} Hz, N f_c {f_pp:.2f} Hz")
+    print(f"{args.speed:g} rad/s, {ecc:g} µm, {name}: f_m {f_m:.2f} Hz, f_c {f_c:.3f} Hz, N f_c {f_pp:.2f} Hz")
     print(f"{'line':>12s} {'Hz':>9s} " + " ".join(f"{p:>12s}" for p in runs) + "  (m/s^2, peak)")
     spectra = {p: spectrum(r.channel(name), fs) for p, r in runs.items()}
     # the same integration with and without the path: their difference is the path's share exactly
@@ -102,22 +95,39 @@ def main(argv=None) -> int:
           "alone +-N f_c at 0.5 of it, nothing further out (the projection on the sensor's axis widens it)")
     for p, r in runs.items():
         print(f"envelope planet-pass / mean, {p:12s}: {envelope_ratio(r.channel(name), fs, f_m, f_pp):.3f}")
+    return ecc, spectra, f_m, f_pp
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--speed", type=float, default=121.0, help="input speed, rad/s")
+    ap.add_argument("--ecc-um", default="0,30", help="eccentricity of every planet, µm, one panel each (comma list)")
+    ap.add_argument("--angle", type=int, default=0, help="accelerometer angle, deg")
+    ap.add_argument("--duration", type=float, default=4.0, help="recorded s")
+    ap.add_argument("--out", default="docs/positioned_spectrum.png")
+    args = ap.parse_args(argv)
+    from planetvib.sim import load_preset
+
+    system = load_preset("paper_compound")
+    levels = [float(x) for x in args.ecc_um.split(",")]
+    panels = [analyse(system, args, ecc) for ecc in levels]
 
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 4.2))
-    for p, style in (("planet-pass", "-"), ("none", "--")):
-        f, a = spectra[p]
-        sel = np.abs(f - f_m) <= 4.5 * f_pp
-        ax.semilogy(f[sel], a[sel], style, lw=1.0, label=f"transfer path: {p}")
-    for k in range(-4, 5):
-        ax.axvline(f_m + k * f_pp, color="0.6", lw=0.6, zorder=0)
-    ax.set_xlabel("frequency, Hz (grey: f_m + k N f_c, the planet-pass lines)")
-    ax.set_ylabel(f"{name} amplitude, m/s² (peak)")
-    ax.set_title(f"Positioned accelerometer at {args.angle}° on ring 2: {args.speed:g} rad/s, {args.ecc_um:g} µm, "
-                 f"N = {n}, Z_r = 105")
-    ax.legend(loc="upper right", fontsize=8)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 3.4 * len(panels)), squeeze=False)
+    for ax, (ecc, spectra, f_m, f_pp) in zip(axes[:, 0], panels):
+        for p, style in (("planet-pass", "-"), ("none", "--")):
+            f, a = spectra[p]
+            sel = np.abs(f - f_m) <= 4.5 * f_pp
+            ax.semilogy(f[sel], a[sel], style, lw=1.0, label=f"transfer path: {p}")
+        for k in range(-4, 5):
+            ax.axvline(f_m + k * f_pp, color="0.6", lw=0.6, zorder=0)
+        ax.set_ylabel(f"ring2.tan{args.angle}, m/s² (peak)")
+        ax.set_title(f"{ecc:g} µm on every planet, {args.speed:g} rad/s, accelerometer at {args.angle}° on ring 2",
+                     fontsize=10)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("frequency, Hz (grey: f_m + k N f_c, the planet-pass lines; N = 3, Z_r = 105)")
     fig.tight_layout()
     fig.savefig(args.out, dpi=120)
     print(f"wrote {args.out}")

@@ -141,6 +141,31 @@ def _add_encoder_args(p) -> None:
                         f"{vocab.DEFAULT_ENCODER_CLOCK_HZ / 1e6:g} MHz)")
 
 
+def _angles_deg(text: str) -> tuple[float, ...]:
+    """``0,90,225`` -> a tuple of numbers; ``none`` -> ().  The form only: the library checks
+    the angles (``Scenario.accelerometers_deg``), so both say the same."""
+    if text.strip().lower() == NONE_WORD:
+        return ()
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--accelerometers must be a comma list of whole degrees in [0, 360), "
+                                         f"e.g. 0,90, or {NONE_WORD}, got {text!r}") from None
+
+
+def _add_accelerometer_args(p) -> None:
+    g = p.add_argument_group("positioned accelerometers (on the outer radius of ring 2's rim)")
+    g.add_argument("--accelerometers", type=_angles_deg, default=vocab.DEFAULT_ACCELEROMETERS_DEG, metavar="DEG,...",
+                   help="accelerometers at these angles (whole degrees, fixed frame, counter-clockwise from x) on "
+                        "the sensor member's rim, each recording its tangential and radial acceleration as the "
+                        "channels ring2.tan<DEG> and ring2.rad<DEG> (m/s^2), beside the rigid-body channels "
+                        f"ring2.alpha_z, ring2.ax, ring2.ay; '{NONE_WORD}' (the default) for none")
+    g.add_argument("--transfer-path", choices=vocab.TRANSFER_PATHS, default=vocab.DEFAULT_TRANSFER_PATH,
+                   help="planet-pass (default): each planet's dynamic ring-mesh force also reaches the sensor, "
+                        "weighted by a window of its angular distance from it (McFadden & Smith 1985; "
+                        "docs/design.md, section 3.12); none: the rim's rigid-body kinematics alone")
+
+
 def _add_read_args(p) -> None:
     g = p.add_argument_group("reading files that do not describe themselves")
     g.add_argument("--sample-rate", type=float, metavar="HZ", help="sample rate, when the file has no time base")
@@ -470,6 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--steps-per-sample", type=_positive_int("--steps-per-sample"),
                     help="integrator steps per output sample (default: chosen from the highest natural frequency)")
     _add_encoder_args(sm)
+    _add_accelerometer_args(sm)
     sm.add_argument("-o", "--output", required=True, metavar="FILE.mcap", help="the recording to write")
     sm.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -526,6 +552,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keep the preset's eccentricity directions (the paper's Fig. 5) instead of random phases")
     g.add_argument("--base-seed", type=int, default=0, help="seed of all draws (default 0)")
     _add_encoder_args(g)
+    _add_accelerometer_args(g)
     _add_jobs(g, "local worker processes")
     g.add_argument("--scheduler", type=_scheduler_address, metavar="tcp://HOST:PORT",
                    help="run on a dask.distributed cluster")
@@ -700,7 +727,8 @@ _SCENARIO_FLAGS = {
     "planet_phase_deg": "--planet-phase-deg", "duration_s": "--duration", "transient_s": "--transient",
     "sample_rate_hz": "--sample-rate", "snr_db": "--snr-db", "seed": "--seed", "steps_per_sample": "--steps-per-sample",
 }
-_ENCODER_FLAGS = {"encoders": "--encoders", "encoder_lines": "--encoder-lines", "encoder_clock_hz": "--encoder-clock-hz"}
+_ENCODER_FLAGS = {"encoders": "--encoders", "encoder_lines": "--encoder-lines", "encoder_clock_hz": "--encoder-clock-hz",
+                  "accelerometers_deg": "--accelerometers", "transfer_path": "--transfer-path"}
 _PARALLEL_FLAGS = {"jobs": "--jobs", "scheduler": "--scheduler"}
 _SPEC_FLAGS = {
     "preset": "--preset", "eccentricities_um": "--eccentricities-um", "speeds_rad_s": "--speeds", "seeds": "--seeds",
@@ -981,7 +1009,8 @@ def _cmd_simulate(args) -> int:
                   eccentricity_um=args.eccentricity_um, planet_eccentricity_um=ecc, planet_phase_deg=phase,
                   duration_s=args.duration, transient_s=args.transient, sample_rate_hz=args.sample_rate,
                   snr_db=args.snr_db, seed=args.seed, steps_per_sample=args.steps_per_sample,
-                  encoders=args.encoders, encoder_lines=args.encoder_lines, encoder_clock_hz=args.encoder_clock_hz)
+                  encoders=args.encoders, encoder_lines=args.encoder_lines, encoder_clock_hz=args.encoder_clock_hz,
+                  accelerometers_deg=args.accelerometers, transfer_path=args.transfer_path)
     res = simulate(sc, system=system, progress=not args.quiet)
     write_recording(out, samples=res.samples, sample_rate=res.sample_rate, channels=res.channels, units=res.units,
                     labels=res.labels, scenario_json=sc.to_json(), tacho=res.tacho, encoders=res.encoders)
@@ -1027,7 +1056,8 @@ def _cmd_generate(args) -> int:
                                load_spread=args.load_spread, speed_spread=args.speed_spread,
                                planet_spread=args.planet_spread, random_phase=not args.fixed_phase,
                                base_seed=args.base_seed, encoders=args.encoders, encoder_lines=args.encoder_lines,
-                               encoder_clock_hz=args.encoder_clock_hz)
+                               encoder_clock_hz=args.encoder_clock_hz, accelerometers_deg=args.accelerometers,
+                               transfer_path=args.transfer_path)
         except ConfigError as exc:
             if exc.field != "speed_range_rad_s":
                 raise

@@ -158,3 +158,31 @@ def test_dataset_spec_carries_the_accelerometers():
     sc = Scenario.from_json(plan_runs(spec)[0].scenario_json)
     assert sc.accelerometers_deg == (0, 120) and sc.transfer_path == "none"
     assert "accelerometers_deg" not in DatasetSpec().to_json()
+
+
+def test_cli_simulate_records_the_positioned_channels(tmp_path, capsys):
+    from planetvib.cli.main import main
+    from planetvib.data import read_recording
+    out = tmp_path / "a.mcap"
+    rc = main(["simulate", "--duration", "0.02", "--transient", "0", "--encoders", "none", "--accelerometers", "0,90",
+               "--transfer-path", "none", "-o", str(out), "--quiet"])
+    assert rc == 0
+    rec = read_recording(out)
+    assert list(rec.channels) == ["ring2.alpha_z", "ring2.ax", "ring2.ay", "ring2.tan0", "ring2.rad0",
+                                  "ring2.tan90", "ring2.rad90"]
+    assert list(rec.units)[3:] == ["m/s^2"] * 4
+
+
+@pytest.mark.parametrize("value", ["0,0", "10.5", "360", "x"])
+@pytest.mark.parametrize("command", ["simulate", "generate"])
+def test_cli_bad_angles_name_the_flag(tmp_path, capsys, command, value):
+    from planetvib.cli.main import main
+    out = tmp_path / ("a.mcap" if command == "simulate" else "ds")
+    try:
+        rc = main([command, "--accelerometers", value, "-o", str(out)])
+    except SystemExit as exc:           # argparse's own refusal of a value that is no number
+        rc = exc.code
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "--accelerometers" in err and "accelerometers_deg" not in err and "Traceback" not in err
+    assert not out.exists()
