@@ -746,7 +746,8 @@ _READ_FLAGS = {"sample_rate": "--sample-rate", "columns": "--columns", "time_col
                "encoder_lines": "--encoder-lines", "channel_units": "--channel NAME=COLUMN:UNIT"}
 #: How a file's sensors are mapped, for the message of a model's missing sensors (any command); the
 #: message writes a channel's flag once per channel, NAME replaced by the channel
-_SENSOR_MAP_FLAGS = {**_READ_FLAGS, "channels": "--channel NAME=COLUMN"}
+_SENSOR_MAP_FLAGS = {**_READ_FLAGS, "channels": "--channel NAME=COLUMN",
+                     "kinematics": "--preset PRESET --speed RAD_S (or --mesh-hz, --carrier-hz and --planet-hz)"}
 _EXTRACTION_FLAGS = {"window_revs": "--window-revs", "window_s": "--window-s", "sidebands": "--sidebands",
                      "channels": "--channels"}
 _MODEL_FLAGS = {"model": "--model", "target": "--target", "group": "--group", "bins": "--bins",
@@ -1284,6 +1285,9 @@ def _cmd_score(args) -> int:
     tm = TrainedModel.from_file(args.model)
     opts = dict(tm.card.get("extraction") or {"window_revs": vocab.DEFAULT_WINDOW_REVS,
                                               "sidebands": vocab.DEFAULT_SIDEBANDS})
+    # the channel selection of the training table (features --channels) is not a reading option: the
+    # model picks its features by name, and a file without those channels gets the mapping message
+    opts.pop("channels", None)
     kin = _kinematics(args)
     if kin is not None:
         opts["kinematics"] = kin

@@ -339,6 +339,38 @@ def accepted_units() -> tuple[str, ...]:
     return tuple(ACCELERATION_UNITS)
 
 
+@functools.lru_cache(maxsize=1)
+def _kinematic_heads() -> frozenset[str]:
+    """The first words of the features that need kinematics (``features.KINEMATIC_FAMILIES``)."""
+    try:
+        from planetvib.features import KINEMATIC_FAMILIES, feature_names
+        kin = feature_names(channels=["x"], n_planet_sets=2, families=KINEMATIC_FAMILIES)
+        other = feature_names(channels=["x"], n_planet_sets=2,
+                              families=[f for f in _all_families() if f not in KINEMATIC_FAMILIES])
+    except Exception:        # a convenience of the message: never let it break scoring
+        return frozenset()
+    heads = {n.split(".")[1] for n in kin if n.startswith("x.")}
+    return frozenset(heads - {n.split(".")[1] for n in other if n.startswith("x.")})
+
+
+def _all_families():
+    from planetvib.features import FAMILIES
+    return FAMILIES
+
+
+def is_kinematic(name: str) -> bool:
+    """Whether an accelerometer feature needs the kinematics (an order-domain line or a TSA indicator).
+
+    Examples
+    --------
+    >>> is_kinematic("ring2.tan0.mesh1.sb-1p"), is_kinematic("ring2.tan0.rms")
+    (True, False)
+    """
+    ch = accel_channel(name)
+    head = name[len(ch) + 1:].split(".", 1)[0]
+    return head in _kinematic_heads()
+
+
 def _some(n: int, one: str, many: str) -> str:
     return one if n == 1 else many
 
@@ -402,6 +434,15 @@ class MissingSensorsError(ModelError):
             if d and d["absent"]:
                 parts.append(self._encoder_text(d, flags) if kind == "encoders" else self._accel_text(d, flags))
         head = f"the feature table lacks {len(self.missing)} of the model's {self.n_model} features"
+        absent = set(self.lacking.get("accel", {}).get("absent", []))
+        kin = [n for n in self.missing if sensor_of(n) == "accel" and accel_channel(n) not in absent
+               and is_kinematic(n)]
+        if kin:
+            parts.append(f"{len(kin)} of them are order-domain features ({_short(kin)}: mesh lines, their sidebands "
+                         "and time-synchronous averages), which need the gear set's kinematics, and the "
+                         f"{'file gives' if self.n_files == 1 else 'files give'} none (no tachometer, no speed "
+                         "label): give " + _option(flags, "kinematics",
+                                                   "kinematics=Kinematics.from_preset(PRESET, speed_rad_s=SPEED)"))
         shared = [n for n in self.missing if sensor_of(n) == "shared"]
         if shared:
             parts.append(f"{_short(shared)} (the measured input speed) is missing: extract the features again with "
