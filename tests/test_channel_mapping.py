@@ -305,3 +305,28 @@ def test_an_older_card_is_read_and_described(capsys, tmp_path, tan0_model, strip
     assert json.loads(card_path(model).read_text()) == card                  # the file is left as it was
     assert main(["inspect", str(model)]) == 0
     assert "channel ring2.tan0: tangential acceleration, m/s^2, ring 2 rim at 0 deg" in capsys.readouterr().out
+
+
+@pytest.fixture(scope="session")
+def order_model(tmp_path_factory):
+    """A model of ring2.tan0 that leans on its mesh line and a sideband (order-domain features)."""
+    names = [f"ring2.tan0.{f}" for f in FEATURES] + ["ring2.tan0.mesh1", "ring2.tan0.mesh1.sb-1p"]
+    return saved_model(tmp_path_factory.mktemp("order"), names)
+
+
+def test_cli_score_without_kinematics_names_the_order_features_and_the_flags(capsys, rig_csv, order_model):
+    """The channel is mapped, but a CSV has no tachometer and no speed label: the mesh line cannot be found."""
+    line = one_error_line(capsys, main(["score", str(rig_csv), "--model", str(order_model), "--sample-rate", "2560",
+                                        "--channel", "ring2.tan0=a1:g"]))
+    assert "2 of them are order-domain features (ring2.tan0.mesh1, ring2.tan0.mesh1.sb-1p" in line
+    assert "give --preset PRESET --speed RAD_S (or --mesh-hz, --carrier-hz and --planet-hz)" in line
+    assert "kinematics=" not in line
+
+
+def test_cli_score_with_kinematics_scores(capsys, rig_csv, order_model):
+    code = main(["score", str(rig_csv), "--model", str(order_model), "--sample-rate", "2560",
+                 "--channel", "ring2.tan0=a1:g", "--preset", "paper_compound", "--speed", "121", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    (result,) = json.loads(out)
+    assert result["speed_rad_s"] == 121.0
