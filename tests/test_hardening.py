@@ -11,7 +11,9 @@ twice the mesh frequency, and must do what ``features/FEATURES.md`` says
 ("Errors and undefined values").
 
 How many inputs each property tried is counted in ``TRIED`` and printed by
-the last test (run with ``-s`` to see it).
+the last test (run with ``-s`` to see it).  ``PLANETVIB_FUZZ_EXAMPLES`` sets
+the examples of each reader property (default 150) and scales those of the
+feature properties alike; ``docs/testing.md`` gives the deep run's command.
 """
 from __future__ import annotations
 
@@ -43,9 +45,14 @@ TRIED: collections.Counter = collections.Counter()
 #: of those, how many gave a result ("ok") and how many a PlanetvibError ("error")
 OUTCOME: collections.Counter = collections.Counter()
 
-#: examples per reader property (PLANETVIB_FUZZ_EXAMPLES=2000 for a deep run)
+#: examples per reader property (the deep run of docs/testing.md sets it; default 150)
 EXAMPLES = int(os.environ.get("PLANETVIB_FUZZ_EXAMPLES", "150"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def _scaled(default: int) -> int:
+    """Examples of a feature property: its default, scaled as PLANETVIB_FUZZ_EXAMPLES is from 150."""
+    return max(1, round(default * EXAMPLES / 150))
 
 # the options each format needs to get past its option checks and into its parser
 OPTIONS = {
@@ -391,7 +398,7 @@ def _kinematics(draw, fs: float):
                                   planet_hz=tuple(p * carrier for p in planets))
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=_scaled(150), deadline=None)
 @given(data=st.data())
 def test_random_finite_signals_give_features_or_an_error(data):
     fs = data.draw(st.floats(200.0, 20_000.0), label="fs")
@@ -431,7 +438,7 @@ def test_random_finite_signals_give_features_or_an_error(data):
         assert all(col in df.columns for col in df.attrs["features"])
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=_scaled(40), deadline=None)
 @given(n=st.integers(2000, 6000), where=st.data(), bad=st.sampled_from([np.nan, np.inf, -np.inf]),
        channel=st.integers(0, 1))
 def test_nan_or_inf_is_an_error_naming_the_position(n, where, bad, channel):
@@ -451,7 +458,7 @@ CONSTANTS = st.one_of(st.just(0.0), st.builds(lambda m, sign: sign * m, st.float
                                               st.sampled_from([-1.0, 1.0])))
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=_scaled(30), deadline=None)
 @given(value=CONSTANTS)
 def test_constant_signal_has_the_documented_nan_features(value):
     """FEATURES.md: a constant window has NaN skewness and kurtosis (and, see Precision, NaN
@@ -484,7 +491,7 @@ def test_constant_signal_env_kurtosis_is_nan(value):
     assert df["ch0.env.kurtosis"].isna().all(), df["ch0.env.kurtosis"].tolist()
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=_scaled(30), deadline=None)
 @given(revs=st.one_of(st.floats(-5.0, 0.999), st.floats(1.01, 3.99).filter(lambda r: r != round(r)),
                       st.just(float("nan")), st.just(float("inf"))),
        carrier=st.floats(1.0, 20.0))
@@ -499,7 +506,7 @@ def test_window_shorter_than_a_revolution_is_a_config_error(revs, carrier):
         extract_features(rec, kinematics=kin, window_s=0.99 / carrier)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=_scaled(30), deadline=None)
 @given(carrier=st.floats(1.0, 20.0), fraction=st.floats(0.01, 0.99))
 def test_recording_shorter_than_one_revolution_is_a_recording_error(carrier, fraction):
     """FEATURES.md: a recording shorter than one window is a RecordingError (the window,
@@ -518,7 +525,7 @@ def test_recording_of_under_4_samples_is_a_recording_error(n):
         _quiet(extract_features, _recording(_signal(n), FS), kinematics=kin, window_revs=1)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=_scaled(30), deadline=None)
 @given(mesh=st.floats(10.0, 5000.0), below=st.floats(0.05, 0.999))
 def test_rate_below_twice_the_mesh_frequency_is_a_recording_error(mesh, below):
     """FEATURES.md: a sample rate below twice the mesh frequency is a RecordingError giving both."""
