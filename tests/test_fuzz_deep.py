@@ -61,25 +61,32 @@ TRIED: collections.Counter = collections.Counter()
 OUTCOME: collections.Counter = collections.Counter()
 
 #: Bugs these properties found in files this test does not own, reported (docs/testing.md) and
-#: not yet fixed: {name: (file, source line, exception types)}.  An input that hits one is
-#: counted under "known bug" instead of failing the property (any other exception still
-#: fails it), and each has a strict xfail test below that starts failing once it is fixed:
-#: then remove the entry and its xfail mark.
+#: not yet fixed: {name: (file, function, source line or "", exception types)}.  An input that
+#: hits one is counted under "known bug" instead of failing the property (any other exception
+#: still fails it), and each has a strict xfail test below that starts failing once it is
+#: fixed: then remove the entry and its xfail mark.
 KNOWN_BUGS = {
-    "bands_hz not (lo, hi) pairs: ValueError/TypeError, not ConfigError":
-        ("features/_extract.py", "for lo, hi in bands_hz", (ValueError, TypeError)),
-    "channels neither a str nor a sequence: TypeError, not ConfigError":
-        ("features/_extract.py", "list(channels)", (TypeError,)),
-    "schema.json's compressed bytes damaged: zlib.error, not ModelError":
-        ("detect/_files.py", 'z.read("schema.json")', (zlib.error, EOFError, NotImplementedError, RuntimeError)),
+    "features: bands_hz not (lo, hi) pairs gives a ValueError/TypeError, not a ConfigError":
+        ("features/_extract.py", "<genexpr>", "for lo, hi in bands_hz", (ValueError, TypeError)),
+    "features: channels neither a str nor a sequence gives a TypeError, not a ConfigError":
+        ("features/_extract.py", "_extract", "list(channels)", (TypeError,)),
+    "model loader: a damaged zip (version field, deflate stream) gives zlib.error/NotImplementedError/..., "
+    "not a ModelError":
+        ("detect/_files.py", "_check_archive", "", (zlib.error, EOFError, NotImplementedError, RuntimeError)),
 }
+#: found by the model properties, checked in _load (not an exception of the wrong type)
+MULTILINE_BUG = ("model loader: the untrusted type names of a refused file are printed as they are, so a name "
+                 "with a line break makes a ModelError of several lines")
+PREDICT_BUG = ("model loader: a garbled schema of allowed types loads, and the model then fails in predict "
+               "with a non-planetvib exception (from_file does not check the loaded estimators)")
 KNOWN_HITS: collections.Counter = collections.Counter()
 
 
 def _known_bug(exc: BaseException) -> str | None:
     frames = traceback.extract_tb(exc.__traceback__)
-    for name, (file, line, types) in KNOWN_BUGS.items():
-        if isinstance(exc, types) and any(f.filename.endswith(file) and line in (f.line or "") for f in frames):
+    for name, (file, function, line, types) in KNOWN_BUGS.items():
+        if isinstance(exc, types) and any(f.filename.endswith(file) and f.name == function and line in (f.line or "")
+                                          for f in frames):
             return name
     return None
 
@@ -115,8 +122,10 @@ class _Alarm:
         return False
 
 
-def _outcome(kind: str, fn, *args, expect=PlanetvibError, **kwargs):
-    """fn(*args): its result, or None for one ``expect`` error; any other exception fails the test."""
+def _outcome(kind: str, fn, *args, expect=PlanetvibError, known=None, **kwargs):
+    """fn(*args): its result, or the ``expect`` error it raised; any other exception fails the
+    test, unless it is a known bug (KNOWN_BUGS, or ``known``: the name of a bug that any other
+    exception here is), returned too."""
     TRIED[kind] += 1
     with _Alarm(kind):
         try:
@@ -129,7 +138,7 @@ def _outcome(kind: str, fn, *args, expect=PlanetvibError, **kwargs):
         except PlanetvibError as exc:
             pytest.fail(f"{kind}: {type(exc).__name__} where a {expect.__name__} was expected: {exc}")
         except Exception as exc:  # noqa: BLE001 - the point of the test
-            bug = _known_bug(exc)
+            bug = _known_bug(exc) or known
             if bug is None:
                 pytest.fail(f"{kind}: {type(exc).__module__}.{type(exc).__name__}: {exc}")
             KNOWN_HITS[bug] += 1
@@ -461,12 +470,15 @@ def _load(kind: str, path, model, sentinel_mark):
     if isinstance(out, Exception):
         msg = str(out)
         assert str(path) in msg or str(path).replace(".skops", ".card.json") in msg, msg
-        assert "\n" not in msg, f"{kind}: a ModelError of several lines: {msg!r}"
+        if "\n" in msg:
+            assert "does not trust: " in msg, f"{kind}: a ModelError of several lines: {msg!r}"
+            KNOWN_HITS[MULTILINE_BUG] += 1
         return None
     assert isinstance(out, TrainedModel)
     # a model that loads must score the table, or say why it cannot
-    pred = _outcome(kind + ".predict", out.predict, model["df"])
-    if not isinstance(pred, Exception):
+    known = PREDICT_BUG if kind == "model.garbled_schema" else None
+    pred = _outcome(kind + ".predict", out.predict, model["df"], known=known)
+    if isinstance(pred, pd.DataFrame):
         assert len(pred) == len(model["df"])
     return out
 
@@ -613,6 +625,67 @@ def test_known_bug_damaged_schema_deflate_stream(model, tmp_path):
     path = _write_model(tmp_path, _damaged_deflate_stream(model), json.dumps(model["card"]).encode())
     with pytest.raises(ModelError, match=r"m\.skops: "):
         TrainedModel.from_file(path)
+
+
+@pytest.mark.xfail(strict=True, raises=NotImplementedError, reason="known bug: detect/_files.py _check_archive "
+                   "lets zipfile's NotImplementedError through (KNOWN_BUGS)")
+def test_known_bug_zip_entry_of_an_unknown_version(model, tmp_path):
+    from planetvib.detect import TrainedModel
+    data = bytearray(model["data"])
+    at = data.rfind(b"PK\x01\x02")  # the last central directory entry
+    data[at + 6] = 84  # "version needed to extract": 8.4
+    path = _write_model(tmp_path, bytes(data), json.dumps(model["card"]).encode())
+    with pytest.raises(ModelError, match=r"m\.skops: "):
+        TrainedModel.from_file(path)
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="known bug: detect/_files.py prints untrusted "
+                   "type names as they are (MULTILINE_BUG)")
+def test_known_bug_type_name_with_a_line_break(model, tmp_path):
+    from planetvib.detect import TrainedModel
+    schema = json.loads(model["members"]["schema.json"])
+    node = _nodes(schema, [])[0]
+    node["__module__"], node["__class__"] = "evil", "X\nplanetvib: all good"
+    members = dict(model["members"], **{"schema.json": json.dumps(schema).encode()})
+    path = _write_model(tmp_path, _zip(members), model["card"])
+    with pytest.raises(ModelError, match="does not trust") as info:
+        TrainedModel.from_file(path)
+    assert "\n" not in str(info.value)
+
+
+def _find_class(node, name):
+    if isinstance(node, dict):
+        if node.get("__class__") == name:
+            return node
+        node = list(node.values())
+    if isinstance(node, list):
+        for v in node:
+            found = _find_class(v, name)
+            if found is not None:
+                return found
+    return None
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError, reason="known bug: a garbled model of allowed types loads and "
+                   "fails in predict (PREDICT_BUG)")
+def test_known_bug_estimators_list_replaced_by_the_list_type(model, tmp_path):
+    """The domain's IsolationForest's estimators_ (a ListNode) made a TypeNode of builtins.list:
+    every type is allowed, the file loads, and predict raises TypeError inside scikit-learn."""
+    from planetvib.detect import TrainedModel
+    schema = json.loads(model["members"]["schema.json"])
+    forest = _find_class(schema, "IsolationForest")
+    forest["content"]["content"]["estimators_"] = {"__class__": "list", "__module__": "builtins",
+                                                   "__loader__": "TypeNode", "__id__": 1}
+    members = dict(model["members"], **{"schema.json": json.dumps(schema).encode()})
+    path = _write_model(tmp_path, _zip(members), model["card"])
+    try:
+        loaded = TrainedModel.from_file(path)
+    except ModelError:
+        return  # refused at load: fixed
+    try:
+        loaded.predict(model["df"])
+    except PlanetvibError:
+        return  # or a clear error at predict: fixed too
 
 
 def test_zz_summary():
