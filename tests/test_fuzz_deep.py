@@ -70,6 +70,9 @@ KNOWN_BUGS = {
         ("features/_extract.py", "<genexpr>", "for lo, hi in bands_hz", (ValueError, TypeError)),
     "features: channels neither a str nor a sequence gives a TypeError, not a ConfigError":
         ("features/_extract.py", "_extract", "list(channels)", (TypeError,)),
+    "features: a kinematic label of absurd frequency (carrier_hz=1e300) makes the angle plan overflow "
+    "(ValueError/OverflowError), not a PlanetvibError":
+        ("features/_tracking.py", "_plan_angle", "", (ValueError, OverflowError, MemoryError)),
     "model loader: a damaged zip (version field, deflate stream) gives zlib.error/NotImplementedError/..., "
     "not a ModelError":
         ("detect/_files.py", "_check_archive", "", (zlib.error, EOFError, NotImplementedError, RuntimeError)),
@@ -606,6 +609,13 @@ def test_known_bug_bands_hz_that_are_not_pairs(run, bands):
 def test_known_bug_channels_that_are_not_a_sequence(run):
     with pytest.raises(ConfigError, match="^channels: "):
         extract_features(run["full"], window_revs=1, channels=7)
+
+
+@pytest.mark.xfail(strict=True, raises=(ValueError, OverflowError, MemoryError), reason="known bug: "
+                   "features/_tracking.py _plan_angle plans 1e300 revolutions a second (KNOWN_BUGS)")
+def test_known_bug_carrier_frequency_of_1e300_hz(run):
+    with pytest.raises(PlanetvibError, match="carrier"):
+        extract_features(run["full"], window_revs=1, labels={"carrier_hz": 1e300})
 
 
 def _damaged_deflate_stream(model) -> bytes:
