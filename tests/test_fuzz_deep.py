@@ -47,6 +47,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
+from numba.core.errors import TypingError as NumbaTypingError
 
 from planetvib.data import Recording, read_encoders, read_labels, read_recording, write_recording
 from planetvib.encoders import EncoderTrack
@@ -71,8 +72,8 @@ KNOWN_BUGS = {
     "features: channels neither a str nor a sequence gives a TypeError, not a ConfigError":
         ("features/_extract.py", "_extract", "list(channels)", (TypeError,)),
     "features: a kinematic label of absurd frequency (carrier_hz=1e300) makes the angle plan overflow "
-    "(ValueError/OverflowError), not a PlanetvibError":
-        ("features/_tracking.py", "_plan_angle", "", (ValueError, OverflowError, MemoryError)),
+    "(ValueError/OverflowError, or numba's TypingError on an int beyond int64), not a PlanetvibError":
+        ("features/_tracking.py", "_plan_angle", "", (ValueError, OverflowError, MemoryError, NumbaTypingError)),
     "model loader: a damaged zip (version field, deflate stream) gives zlib.error/NotImplementedError/..., "
     "not a ModelError":
         ("detect/_files.py", "_check_archive", "", (zlib.error, EOFError, NotImplementedError, RuntimeError)),
@@ -611,7 +612,7 @@ def test_known_bug_channels_that_are_not_a_sequence(run):
         extract_features(run["full"], window_revs=1, channels=7)
 
 
-@pytest.mark.xfail(strict=True, raises=(ValueError, OverflowError, MemoryError), reason="known bug: "
+@pytest.mark.xfail(strict=True, raises=(ValueError, OverflowError, MemoryError, NumbaTypingError), reason="known bug: "
                    "features/_tracking.py _plan_angle plans 1e300 revolutions a second (KNOWN_BUGS)")
 def test_known_bug_carrier_frequency_of_1e300_hz(run):
     with pytest.raises(PlanetvibError, match="carrier"):
