@@ -48,10 +48,11 @@ tachometer and 2 encoders of 1024 lines at 121 rad/s, writes ~0.75 MB/s: a
 the default 0.1 s blocks of :func:`write_recording` a chunk holds 0.2 s, so
 a cut loses at most 0.2 s of signal.  ``chunk_size`` stays as a cap on the
 bytes held in memory (64 channels at 25.6 kHz fill 1 MiB in 0.16 s).
-Measured with ``python bench/read.py`` (old 1 MiB chunks against the 0.25 s
-rule, same run, same files; figures in the bench's docstring): the files
-grow by 0.34 % and read in 0.93x-1.10x the time (two runs: run-to-run noise).  An mcap library
-without ``Writer.flush`` (before 1.6) cannot close a chunk on demand; there
+Measured with ``python bench/read.py --chunks`` (old 1 MiB chunks against
+the 0.25 s rule, same run, same files; figures in the bench's docstring):
+the files grow by 0.34 % and read in 0.93x-1.10x the time (two runs: the
+run-to-run noise).  An mcap library without ``Writer.flush`` (before 1.6)
+cannot close a chunk on demand; there
 the chunk is bounded in bytes instead, by the bytes of ``chunk_s`` of the
 signal alone (tachometer and encoders only make such a chunk shorter).
 
