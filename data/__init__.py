@@ -1,5 +1,6 @@
 """planetvib.data: the MCAP recording format, readers for files that others recorded, dataset folders
-(:func:`generate_dataset`, :func:`read_manifest`, :func:`dataset_summary`) and :func:`plot_recording`.
+(:func:`generate_dataset`, :func:`read_manifest`, :func:`dataset_summary`; a folder's spec is its
+:data:`SPEC_FILE`) and :func:`plot_recording`.
 
 Writing: :class:`RecordingWriter` and :func:`write_recording` write one run
 to one MCAP file (``planetvib_msgs/msg/VibrationBlock`` on ``/ring2/accel``
@@ -69,7 +70,7 @@ with numpy views, without a per-message Python decoder.
 """
 
 from ._base import Recording, RecordingWarning
-from ._dataset import DatasetSpec, dataset_summary, generate_dataset, is_dataset, parse_levels, read_manifest
+from ._dataset import SPEC_FILE, DatasetSpec, dataset_summary, generate_dataset, is_dataset, parse_levels, read_manifest
 from ._foreign import read_csv_recording, read_mat_recording, read_npy_recording, read_wav_recording
 from ._mcap import RecordingWriter, write_recording
 from ._plots import plot_recording
@@ -103,6 +104,7 @@ __all__ = [
     "ENCODER_SCHEMA_NAME",
     "ENCODER_SCHEMA_TEXT",
     "DatasetSpec",
+    "SPEC_FILE",
     "generate_dataset",
     "read_manifest",
     "dataset_summary",

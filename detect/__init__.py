@@ -20,6 +20,9 @@ The public API (DESIGN.md, "Model file"; issues 6 and 9):
   :func:`sensor_needs` — which features come from the accelerometers and
   which from the shaft encoders (issue 14); :class:`MissingSensorsError`,
   raised when a table lacks a sensor a model needs.
+* :func:`read_card`, :func:`card_sensors`, :func:`sensor_text` — a model's card read
+  without loading the model, what it says the model needs of a recording, and one
+  sensor described in words (``planetvib inspect MODEL.skops``).
 * :class:`PatternClassifier`, :class:`PatternRegressor` — the eccentricity
   estimated pattern by pattern (each planet set's in-phase part from the
   encoders, its sequential part from the accelerometers, combined by
@@ -29,10 +32,10 @@ The public API (DESIGN.md, "Model file"; issues 6 and 9):
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier
 from ._cv import grouped_folds
 from ._evaluate import evaluate, plot_confusion, plot_speed, report_markdown, write_report
-from ._files import ALLOWED_TYPES, CARD_VERSION, card_path
-from ._model import TrainedModel, scores_frame, train
+from ._files import ALLOWED_TYPES, CARD_VERSION, card_path, read_card
+from ._model import TrainedModel, card_sensors, scores_frame, train
 from ._patterns import PatternClassifier, PatternRegressor
-from ._sensors import SENSOR_SETS, SET_HEADS, MissingSensorsError, select_sensors, sensor_needs, sensor_of
+from ._sensors import SENSOR_SETS, SET_HEADS, MissingSensorsError, select_sensors, sensor_needs, sensor_of, sensor_text
 from ._table import FEATURE_RULE, feature_columns
 
 __all__ = [
@@ -43,4 +46,5 @@ __all__ = [
     "plot_confusion", "plot_speed", "report_markdown", "write_report",
     "SENSOR_SETS", "SET_HEADS", "select_sensors", "sensor_of", "sensor_needs", "MissingSensorsError",
     "PatternClassifier", "PatternRegressor",
+    "read_card", "card_sensors", "sensor_text",
 ]

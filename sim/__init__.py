@@ -13,8 +13,9 @@ load_preset, load_system, preset_names, System
     Gear sets described in TOML.
 modes, static_equilibrium, ModalResult
     The linear time-averaged model.
-Scenario, simulate, Simulation, characteristic_frequencies
-    Dynamic simulation of a run and its sensor signals.
+Scenario, simulate, Simulation, characteristic_frequencies, planet_arrays
+    Dynamic simulation of a run and its sensor signals; a scenario's
+    per-planet eccentricities (m) and phases (rad) on a system.
 planet_set_members, planet_set_patterns, in_phase_share, pattern_labels
     How planet eccentricities split into cyclic patterns, and the share in
     the in-phase pattern that a ring sensor barely sees.
@@ -27,7 +28,7 @@ from planetvib.sim._geometry import Gear, centre_distance, check_mesh, contact_r
 from planetvib.sim._stiffness import MeshStiffness, mesh_stiffness, sainsot_coefficients
 from planetvib.sim._bearings import RollingBearing, ball_bearing, roller_bearing
 from planetvib.sim._scenario import Scenario
-from planetvib.sim._simulate import Simulation, characteristic_frequencies, simulate
+from planetvib.sim._simulate import Simulation, characteristic_frequencies, planet_arrays, simulate
 from planetvib.sim._system import System, load_preset, load_system, preset_names
 from planetvib.sim._modal import ModalResult, modes, static_equilibrium
 from planetvib.sim._plots import plot_mesh_stiffness
@@ -42,7 +43,7 @@ __all__ = [
     "RollingBearing", "ball_bearing", "roller_bearing",
     "System", "load_preset", "load_system", "preset_names",
     "ModalResult", "modes", "static_equilibrium",
-    "Scenario", "Simulation", "characteristic_frequencies", "simulate",
+    "Scenario", "Simulation", "characteristic_frequencies", "planet_arrays", "simulate",
     "planet_set_members", "planet_set_patterns", "in_phase_share", "pattern_labels", "pattern_labels_of_run",
     "plot_mesh_stiffness",
 ]
