@@ -37,15 +37,14 @@ DEMO_FRESH_SPEED = 250.0
 #: Where the demo's dataset goes: a folder of its own for this sweep, so that a
 #: demo folder from before (two speeds, ``dataset/``) is left as it is.
 DEMO_DATASET = "dataset_speed_range"
+#: The extraction options of the demo's table, saved with it and in the model's card (what scoring repeats).
+DEMO_EXTRACTION = {"window_revs": vocab.DEFAULT_WINDOW_REVS, "sidebands": vocab.DEFAULT_SIDEBANDS}
 
 
 def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = False, log=print) -> dict:
     """Run the demo into ``folder``; returns a summary dict (also in
     ``summary.json``).  ``quick`` shrinks the dataset for tests."""
-    from planetvib.data import DatasetSpec, generate_dataset, write_recording
-    from planetvib.detect import TrainedModel, evaluate, train
-    from planetvib.features import feature_table, save_features
-    from planetvib.sim import Scenario, simulate
+    from planetvib.data import DatasetSpec, generate_dataset
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -61,22 +60,53 @@ def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = Fals
     gen = generate_dataset(dataset, spec, jobs=jobs, progress=progress)
     times["generate_s"] = time.perf_counter() - t0
     log("      " + gen.summary())
+    df, feat_path = _features(folder, dataset, jobs=jobs, progress=progress, log=log, times=times)
+    tm, ev, model_path = _train_and_evaluate(folder, df, log=log, times=times)
+    t = time.perf_counter()
+    fresh = _score_fresh(folder, tm, model_path, df, quick=quick, progress=progress, log=log)
+    times["fresh_s"] = time.perf_counter() - t
+    times["total_s"] = time.perf_counter() - t0
+    summary = {"dataset": str(dataset), "trained_speed_range_rad_s": tm.card.get("trained_speed_range_rad_s"),
+               "runs": gen.planned, "features": str(feat_path),
+               "windows": int(len(df)), "model": str(model_path), "selected_model": tm.card["selected_model"],
+               "balanced_accuracy": ev["balanced_accuracy"], "macro_f1": ev["macro_f1"], "mae_um": ev["mae_um"],
+               "leaky_balanced_accuracy": ev["leaky_balanced_accuracy"], "cross_speed": ev["cross_speed"],
+               "fresh": fresh, "sensor_sets": ev.get("sensor_sets"), "times_s": times}
+    with atomic_path(folder / "summary.json") as tmp:
+        tmp.write_text(json.dumps(summary, indent=1, default=str))
+    _report(folder, summary, ev)
+    log(f"done in {times['total_s']:.0f} s: grouped balanced accuracy {ev['balanced_accuracy']:.3f} "
+        f"(leaky split would say {ev['leaky_balanced_accuracy']:.3f}); fresh run {fresh['true_eccentricity_um']:g} µm "
+        f"({fresh['true_class']}) scored as {fresh['predicted_class']} "
+        f"({fresh['estimated_eccentricity_um']:.0f} µm estimated); report: {folder / 'report.md'}")
+    return summary
+
+
+def _features(folder: Path, dataset: Path, *, jobs: int, progress: bool, log, times: dict):
+    """Step 2: the dataset's feature table, saved as ``features.parquet``; (table, its path)."""
+    from planetvib.features import feature_table, save_features
 
     t = time.perf_counter()
     log("[2/5] extracting features")
-    extraction = {"window_revs": vocab.DEFAULT_WINDOW_REVS, "sidebands": vocab.DEFAULT_SIDEBANDS}
-    df, rep = feature_table([dataset], jobs=jobs, progress=progress, **extraction)
-    df.attrs["extraction"] = extraction
+    df, rep = feature_table([dataset], jobs=jobs, progress=progress, **DEMO_EXTRACTION)
+    df.attrs["extraction"] = dict(DEMO_EXTRACTION)
     feat_path = folder / "features.parquet"
     save_features(df, feat_path)
     times["features_s"] = time.perf_counter() - t
     log("      " + rep.summary().replace("\n", "\n      "))
+    return df, feat_path
+
+
+def _train_and_evaluate(folder: Path, df, *, log, times: dict):
+    """Steps 3 and 4: train on the table, evaluate the trained configuration, save the model with the
+    evaluation in its card; (model, evaluation report, model path)."""
+    from planetvib.detect import evaluate, train
 
     t = time.perf_counter()
     log("[3/5] training (logistic regression, random forest, gradient boosting, SVM and the pattern estimator "
         "under grouped CV)")
     tm = train(df, progress=False)
-    tm.card["extraction"] = extraction
+    tm.card["extraction"] = dict(DEMO_EXTRACTION)
     model_path = folder / "model.skops"
     t_ev = time.perf_counter()
     log("[4/5] evaluating (grouped folds, held-out seeds, cross-speed, leaky split beside them)")
@@ -88,8 +118,17 @@ def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = Fals
     tm.save(model_path)
     times["train_s"] = t_ev - t
     times["evaluate_s"] = time.perf_counter() - t_ev
+    return tm, ev, model_path
 
-    t = time.perf_counter()
+
+def _score_fresh(folder: Path, tm, model_path: Path, df, *, quick: bool, progress: bool, log) -> dict:
+    """Step 5: a fresh recording the detector never saw, simulated, written and scored by the saved
+    model; what the summary says of it (``summary["fresh"]``)."""
+    from planetvib.data import write_recording
+    from planetvib.detect import TrainedModel, train
+    from planetvib.features import feature_table
+    from planetvib.sim import Scenario, in_phase_share, planet_arrays, simulate
+
     fresh = Scenario(speed_rad_s=DEMO_FRESH_SPEED, eccentricity_um=50.0, duration_s=10.0 if not quick else 1.0,
                      snr_db=20.0, seed=424242,
                      planet_phase_deg=(17.0, 140.0, 260.0, 33.0, 190.0, 300.0))
@@ -101,47 +140,27 @@ def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = Fals
                     units=sim.units, labels=sim.labels, scenario_json=fresh.to_json(), tacho=sim.tacho,
                     encoders=sim.encoders)
     loaded = TrainedModel.from_file(model_path)
-    fdf, _ = feature_table([fresh_path], progress=False, **extraction)
+    fdf, _ = feature_table([fresh_path], progress=False, **DEMO_EXTRACTION)
     t_score = time.perf_counter()
-    scores = loaded.score_files(fdf)
+    s = loaded.score_files(fdf)[0]
     score_s = time.perf_counter() - t_score
     # what the ring accelerometers alone would have said of the same file, and
     # how much of the fresh run's eccentricity each sensor saw
-    by_sensor = {}
+    accel = None
     if tm.card.get("sensors") == "all" and "encoders" in (tm.card.get("sensor_needs") or {}):
         accel_model = train(df, model=tm.card["selected_model"], sensors="accel", progress=False)
-        by_sensor["accel"] = accel_model.score_files(fdf)[0]
+        a = accel_model.score_files(fdf)[0]
+        accel = {k: a[k] for k in ("class", "eccentricity_um")}
     seen = sensor_visibility(fresh, sim)
-    times["fresh_s"] = time.perf_counter() - t
-    times["total_s"] = time.perf_counter() - t0
-    s = scores[0]
-    from planetvib.sim import in_phase_share
-    from planetvib.sim._simulate import planet_arrays
     shares = in_phase_share(sim.system, *planet_arrays(sim.system, fresh))
     trained = sorted(float(v) for v in df.groupby("scenario_hash")["speed_rad_s"].first())
     nearest = min(trained, key=lambda v: abs(v - fresh.speed_rad_s)) if trained else None
-    summary = {"dataset": str(dataset), "trained_speed_range_rad_s": tm.card.get("trained_speed_range_rad_s"), "runs": gen.planned, "features": str(feat_path),
-               "windows": int(len(df)), "model": str(model_path), "selected_model": tm.card["selected_model"],
-               "balanced_accuracy": ev["balanced_accuracy"], "macro_f1": ev["macro_f1"], "mae_um": ev["mae_um"],
-               "leaky_balanced_accuracy": ev["leaky_balanced_accuracy"], "cross_speed": ev["cross_speed"],
-               "fresh": {"file": str(fresh_path), "true_eccentricity_um": fresh.eccentricity_um,
-                         "true_class": sim.labels["severity"], "predicted_class": s["class"],
-                         "probabilities": s["probabilities"], "estimated_eccentricity_um": s["eccentricity_um"],
-                         "in_domain": s["in_domain"], "score_s": score_s,
-                         "speed_rad_s": fresh.speed_rad_s, "nearest_training_speed_rad_s": nearest,
-                         "in_phase_share": shares, "sensor_visibility": seen,
-                         "accel_only": ({k: by_sensor["accel"][k] for k in ("class", "eccentricity_um")}
-                                        if "accel" in by_sensor else None)},
-               "sensor_sets": ev.get("sensor_sets"),
-               "times_s": times}
-    with atomic_path(folder / "summary.json") as tmp:
-        tmp.write_text(json.dumps(summary, indent=1, default=str))
-    _report(folder, summary, ev)
-    log(f"done in {times['total_s']:.0f} s: grouped balanced accuracy {ev['balanced_accuracy']:.3f} "
-        f"(leaky split would say {ev['leaky_balanced_accuracy']:.3f}); fresh run {fresh.eccentricity_um:g} µm "
-        f"({sim.labels['severity']}) scored as {s['class']} ({s['eccentricity_um']:.0f} µm estimated); "
-        f"report: {folder / 'report.md'}")
-    return summary
+    return {"file": str(fresh_path), "true_eccentricity_um": fresh.eccentricity_um,
+            "true_class": sim.labels["severity"], "predicted_class": s["class"],
+            "probabilities": s["probabilities"], "estimated_eccentricity_um": s["eccentricity_um"],
+            "in_domain": s["in_domain"], "score_s": score_s,
+            "speed_rad_s": fresh.speed_rad_s, "nearest_training_speed_rad_s": nearest,
+            "in_phase_share": shares, "sensor_visibility": seen, "accel_only": accel}
 
 
 def sensor_visibility(scenario, sim) -> dict:

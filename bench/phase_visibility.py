@@ -38,7 +38,7 @@ import argparse
 
 import numpy as np
 
-from planetvib.demo import visibility
+from planetvib.app import visibility
 from planetvib.sim import Scenario, in_phase_share, load_preset, planet_set_members, simulate
 
 

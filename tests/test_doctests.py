@@ -19,7 +19,7 @@ import planetvib
 
 #: The stage packages: each is its own folder mapped into the namespace (pyproject.toml), so a walk
 #: of planetvib.__path__ (core/) alone does not find them.
-STAGES = ("sim", "features", "data", "detect", "cli")
+STAGES = ("sim", "features", "data", "detect", "app", "cli")
 
 
 def _modules() -> list[str]:
