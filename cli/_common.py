@@ -22,6 +22,7 @@ COMMANDS: dict[str, Callable] = {}
 
 
 def command(name: str):
+    """Register the decorated function as the handler of ``planetvib NAME``."""
     def deco(fn):
         COMMANDS[name] = fn
         return fn

@@ -21,15 +21,9 @@ _SCENARIO_FLAGS = {
     "planet_phase_deg": "--planet-phase-deg", "duration_s": "--duration", "transient_s": "--transient",
     "sample_rate_hz": "--sample-rate", "snr_db": "--snr-db", "seed": "--seed", "steps_per_sample": "--steps-per-sample",
 }
-
-
 _ENCODER_FLAGS = {"encoders": "--encoders", "encoder_lines": "--encoder-lines", "encoder_clock_hz": "--encoder-clock-hz",
                   "accelerometers_deg": "--accelerometers", "transfer_path": "--transfer-path"}
-
-
 _PARALLEL_FLAGS = {"jobs": "--jobs", "scheduler": "--scheduler"}
-
-
 _SPEC_FLAGS = {
     "preset": "--preset", "eccentricities_um": "--eccentricities-um", "speeds_rad_s": "--speeds", "seeds": "--seeds",
     "snr_db": "--snr-db", "duration_s": "--duration", "transient_s": "--transient", "sample_rate_hz": "--sample-rate",
@@ -39,30 +33,19 @@ _SPEC_FLAGS = {
     # the runs' scenarios, drawn from the sweep
     "speed_rad_s": "--speeds", "eccentricity_um": "--eccentricities-um", "folder": "-o/--output",
 }
-
-
 _KINEMATICS_FLAGS = {"preset": "--preset", "speed_rad_s": "--speed", "mesh_hz": "--mesh-hz", "carrier_hz": "--carrier-hz",
                      "planet_hz": "--planet-hz"}
-
-
 _READ_FLAGS = {"sample_rate": "--sample-rate", "columns": "--columns", "time_column": "--time-column",
                "variable": "--variable", "topic": "--topic", "joints": "--joint", "encoders": "--encoder",
                "encoder_lines": "--encoder-lines", "channel_units": "--channel NAME=COLUMN:UNIT"}
-
-
 #: How a file's sensors are mapped, for the message of a model's missing sensors (any command); the
 #: message writes a channel's flag once per channel, NAME replaced by the channel
 _SENSOR_MAP_FLAGS = {**_READ_FLAGS, "channels": "--channel NAME=COLUMN",
                      "kinematics": "--preset PRESET --speed RAD_S (or --mesh-hz, --carrier-hz and --planet-hz)"}
-
-
 _EXTRACTION_FLAGS = {"window_revs": "--window-revs", "window_s": "--window-s", "sidebands": "--sidebands",
                      "channels": "--channels"}
-
-
 _MODEL_FLAGS = {"model": "--model", "target": "--target", "group": "--group", "bins": "--bins",
                 "feature_select": "--select", "sensors": "--sensors", "features": "FEATURES.parquet"}
-
 
 #: Per command: API field -> the flag (or positional) that sets it.
 FLAGS: dict[str, dict[str, str]] = {
@@ -84,7 +67,6 @@ FLAGS: dict[str, dict[str, str]] = {
                  "held_out_speeds": "--held-out-speeds", "leave_speed_out": "--leave-speed-out"},
     "plot": {"path": "FILE", "revs": "--revs", "output": "--output"},
 }
-
 
 _INDEXED = re.compile(r"^(?P<base>[A-Za-z_]\w*)\[(?P<index>\d+)\]$")
 

@@ -41,6 +41,7 @@ COMMAND_MODULES = (_modes, _stiffness, _presets, _simulate, _generate, _inspect,
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``planetvib`` parser: its own flags, then each command's, added by its module."""
     p = _Parser(prog="planetvib",
                 description="Vibration of planetary gear sets with eccentric planets: simulate, record to MCAP, "
                             "extract condition features, train and run eccentricity-severity detectors.",
