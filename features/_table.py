@@ -27,7 +27,11 @@ from planetvib.errors import ConfigError, PlanetvibError, RecordingError
 
 from ._extract import FAMILIES, extract_features
 
-__all__ = ["feature_table", "save_features", "FeatureReport", "warm_kernels"]
+__all__ = ["feature_table", "write_feature_table", "save_features", "FeatureReport", "warm_kernels"]
+
+#: Files per row group of a table written by :func:`write_feature_table`: the parent holds at most
+#: this many files' rows at once (about 0.1 MB a 2 s recording).
+FILES_PER_ROW_GROUP = 64
 
 MANIFEST = "manifest.parquet"
 
@@ -127,12 +131,23 @@ def _save_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
     """One file's rows into the checkpoint folder (atomically; a failure only costs the resume)."""
     from planetvib._io import atomic_path
 
-    part = df.copy()
-    part.attrs = {**df.attrs, "warnings": list(ws)}
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    # the attrs go into the file's metadata by hand: pandas deep-copies a frame's attrs on every column
+    # access, which made writing a part with its ~1,000 feature names cost seconds
+    attrs = {**df.attrs, "warnings": list(ws)}
+    bare = pd.DataFrame(df, copy=False)
+    bare.attrs = {}
+    table = pa.Table.from_pandas(bare, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                           b"PANDAS_ATTRS": json.dumps(attrs).encode()})
     try:
         folder.mkdir(exist_ok=True)
         with atomic_path(folder / f"{key}.parquet") as tmp:
-            part.to_parquet(tmp, index=False)
+            pq.write_table(table, tmp)
     except OSError as exc:
         warnings.warn(f"checkpoint {folder}: {exc}; an interrupted run would start over", stacklevel=3)
 
@@ -374,13 +389,171 @@ def feature_table(
         If ``scheduler`` is given but ``distributed`` is not installed, or an
         option is invalid.
     """
+    tasks, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
+    frames: dict[int, pd.DataFrame] = {}
+    metas = _run(tasks, report, jobs=jobs, scheduler=scheduler, progress=progress, read_options=read_options,
+                 options=options, checkpoint=checkpoint, keep=frames.__setitem__)
+    order = _collect(tasks, metas, report)
+    feature_cols = _feature_order([metas[i] for i in order])
+    if order:
+        parts = [frames[i] for i in order]
+        for f in parts:
+            f.attrs = {}
+        table = pd.concat(parts, ignore_index=True, sort=False)
+        # file, window, start, then every label column, then the features
+        first = [c for c in table.columns if c not in feature_cols]
+        table = table[first + [c for c in feature_cols if c in table.columns]]
+    else:
+        table = _empty_table()
+    table.attrs = _table_attrs(metas, order, report)
+    return table, report
+
+
+def write_feature_table(
+    paths,
+    path: str | os.PathLike,
+    *,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    labels=None,
+    read_options: Mapping[str, Any] | None = None,
+    checkpoint: str | os.PathLike | None = None,
+    files_per_row_group: int = FILES_PER_ROW_GROUP,
+    **options,
+) -> "FeatureReport":
+    """The table of :func:`feature_table`, written to one parquet file as it grows, on bounded memory.
+
+    Each file's rows go to the checkpoint folder as they are computed (one
+    parquet file per recording, as :func:`feature_table`'s ``checkpoint``);
+    the parent keeps only what it reports (reasons, warnings, families,
+    column names).  At the end the parts are streamed, in input order, into
+    one parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row
+    group per ``files_per_row_group`` files, under the union of their
+    columns (a column a file lacks is null there), written to a temporary
+    name and renamed into place.  The parent's memory so holds one row group,
+    whatever the number of files.  ``pandas.read_parquet(path)`` gives the
+    table :func:`feature_table` returns, ``attrs`` included.
+
+    Parameters
+    ----------
+    paths, jobs, scheduler, progress, labels, read_options, **options
+        As :func:`feature_table`.
+    path : str or os.PathLike
+        The parquet file to write; its folder must exist.
+    checkpoint : path, optional
+        The folder of the parts, kept for a resumed run (``planetvib
+        features`` keeps it beside its output); default a temporary folder
+        beside ``path``, removed once the table is written.
+    files_per_row_group : int
+        >= 1.
+
+    Returns
+    -------
+    FeatureReport
+    """
+    import shutil
+
+    target = Path(os.fspath(path))
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise ConfigError("path", str(target), "a file in an existing folder", hint=f"create {folder} first")
+    if isinstance(files_per_row_group, bool) or not isinstance(files_per_row_group, int) or files_per_row_group < 1:
+        raise ConfigError("files_per_row_group", files_per_row_group, "an integer >= 1")
+    tasks, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
+    own = checkpoint is None
+    parts = folder / f".{target.name}.parts-{os.getpid()}" if own else Path(os.fspath(checkpoint))
+    parts.mkdir(exist_ok=True)
+    unkeyed: dict[int, str] = {}                       # a file that could not be stat'ed has no checkpoint key
+
+    def keep(i, df):
+        if metas_key[i] is None:
+            name = f"unkeyed-{i}"
+            _save_part(parts, name, df, [])
+            unkeyed[i] = name
+
+    metas_key = [_task_key(f, lab, options, dict(read_options or {})) for f, lab in tasks]
+    try:
+        metas = _run(tasks, report, jobs=jobs, scheduler=scheduler, progress=progress, read_options=read_options,
+                     options=options, checkpoint=parts, keep=keep)
+        order = _collect(tasks, metas, report)
+        files = [parts / f"{metas[i].key or unkeyed[i]}.parquet" for i in order]
+        _stream_parts(files, target, feature_cols=_feature_order([metas[i] for i in order]),
+                      attrs=_table_attrs(metas, order, report), per_group=files_per_row_group)
+    finally:
+        if own:
+            shutil.rmtree(parts, ignore_errors=True)
+        else:
+            for name in unkeyed.values():
+                (parts / f"{name}.parquet").unlink(missing_ok=True)
+    return report
+
+
+def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], attrs: dict, per_group: int) -> None:
+    """Concatenate the part files into ``target`` a row group at a time, under the union of their columns."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from planetvib._io import atomic_path
+
+    if not files:
+        table = _empty_table()
+        table.attrs = attrs
+        with atomic_path(target) as tmp:
+            table.to_parquet(tmp, index=False)
+        return
+    # one schema at a time: the parent never holds every file's schema
+    unified, last = None, None
+    for f in files:
+        sch = pq.read_schema(f).remove_metadata()
+        if last is not None and sch.equals(last):
+            continue
+        unified = sch if unified is None else pa.unify_schemas([unified, sch], promote_options="permissive")
+        last = sch
+    names = [n for n in unified.names if n not in set(feature_cols)] + [n for n in feature_cols if n in unified.names]
+    schema = pa.schema([unified.field(n) for n in names], metadata={b"PANDAS_ATTRS": json.dumps(attrs).encode()})
+    with atomic_path(target) as tmp:
+        with pq.ParquetWriter(tmp, schema) as writer:
+            for k in range(0, len(files), per_group):
+                batch = [_conform(pq.read_table(f), schema) for f in files[k:k + per_group]]
+                writer.write_table(pa.concat_tables(batch), row_group_size=sum(len(b) for b in batch))
+
+
+def _conform(table, schema):
+    """``table`` with every column of ``schema``, in its order and types (nulls for the columns it lacks)."""
+    import pyarrow as pa
+
+    cols = []
+    have = set(table.column_names)
+    for f in schema:
+        if f.name in have:
+            cols.append(table.column(f.name).cast(f.type))
+        else:
+            cols.append(pa.nulls(len(table), type=f.type))
+    return pa.Table.from_arrays(cols, schema=schema)
+
+
+def _empty_table() -> pd.DataFrame:
+    return pd.DataFrame({"file": pd.Series(dtype=str), "window": pd.Series(dtype=np.int64),
+                         "t_start_s": pd.Series(dtype=np.float64)})
+
+
+def _plan(paths, *, labels, options, jobs, scheduler) -> tuple[list, "FeatureReport"]:
+    """Check the options, expand the inputs and match the user's labels: the tasks ``(file, labels)``."""
     bad = set(options) - {"kinematics", "window_revs", "window_s", "sidebands", "channels", "harmonics",
                           "bands_hz", "samples_per_rev"}
     if bad:
         raise ConfigError("options", sorted(bad), "options of extract_features")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError("jobs", jobs, "an integer >= 1 (worker processes)")
-    n_jobs = jobs
+    if scheduler is not None:
+        try:
+            import distributed  # noqa: F401 - only to say what is missing before any work starts
+        except ImportError:
+            raise ConfigError("scheduler", scheduler, "a dask.distributed scheduler address, with distributed "
+                              "installed", hint="pip install 'planetvib[dask]'") from None
     user = _user_labels(labels)
     items = _expand(paths)
     report = FeatureReport(n_files=len(items))
@@ -396,69 +569,106 @@ def feature_table(
             tasks.append((f, {**lab, **mine}))
     if user is not None:
         report.unused_labels = [pat for pat, _ in user if pat not in used]
+    return tasks, report
 
+
+@dataclass
+class _Meta:
+    """What the parent keeps of one file's result: never its rows (they go to ``keep`` or the checkpoint)."""
+
+    reason: str
+    warnings: list
+    ok: bool = False
+    families: dict = field(default_factory=dict)
+    features: list = field(default_factory=list)
+    columns: list = field(default_factory=list)
+    n_rows: int = 0
+    key: str | None = None
+
+    @classmethod
+    def of(cls, df, reason, ws, key=None) -> "_Meta":
+        if df is None:
+            return cls(reason=reason, warnings=list(ws), key=key)
+        return cls(reason="", warnings=list(ws), ok=True, families=dict(df.attrs.get("families", {})),
+                   features=list(df.attrs.get("features", [])), columns=[str(c) for c in df.columns],
+                   n_rows=len(df), key=key)
+
+
+def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, checkpoint, keep) -> list:
+    """Compute (or resume) every task; each file's rows go to ``keep(index, df)``; returns a :class:`_Meta` each."""
     from planetvib._executor import TaskFailure, run_tasks
 
-    if scheduler is not None:
-        try:
-            import distributed  # noqa: F401 - only to say what is missing before any work starts
-        except ImportError:
-            raise ConfigError("scheduler", scheduler, "a dask.distributed scheduler address, with distributed "
-                              "installed", hint="pip install 'planetvib[dask]'") from None
-    if n_jobs > 1 or scheduler is not None:
+    if jobs > 1 or scheduler is not None:
         warm_kernels()  # compile once here; the workers load the kernels from numba's cache
     read_options = dict(read_options or {})
-    results: list = [None] * len(tasks)
+    metas: list = [None] * len(tasks)
     parts = Path(os.fspath(checkpoint)) if checkpoint is not None else None
     keys = [_task_key(f, lab, options, read_options) if parts is not None else None for f, lab in tasks]
     work = []
+    seen: dict = {}
     for i, (f, lab) in enumerate(tasks):
         done = _load_part(parts, keys[i]) if keys[i] is not None else None
         if done is not None:
-            results[i] = done
+            metas[i] = _share(_Meta.of(*done, key=keys[i]), seen)
+            keep(i, done[0])
             report.n_resumed += 1
         else:
             work.append((i, f, lab, options, read_options))
-    for task, res in run_tasks(_one, work, jobs=n_jobs, scheduler=scheduler, progress=progress,
+    for task, res in run_tasks(_one, work, jobs=jobs, scheduler=scheduler, progress=progress,
                                desc="features", unit="file"):
+        i = task[0]
         if isinstance(res, TaskFailure):
             # not a PlanetvibError: a bug, reported with its type rather than lost
             res = (None, f"unexpected error (please report): {res.message}", [])
-        elif res[0] is not None and keys[task[0]] is not None:
-            _save_part(parts, keys[task[0]], res[0], res[2])
-        results[task[0]] = res
+        elif res[0] is not None and keys[i] is not None:
+            _save_part(parts, keys[i], res[0], res[2])
+        metas[i] = _share(_Meta.of(*res, key=keys[i]), seen)
+        if res[0] is not None:
+            keep(i, res[0])
+    return metas
 
-    frames = []
-    feature_cols: dict[str, None] = {}
-    computed: set[str] = set()
-    skipped_any: dict[str, str] = {}
-    for (file, _), (df, reason, ws) in zip(tasks, results):
-        report.warnings += [(file, w) for w in ws]
-        if df is None:
-            report.skipped.append((file, reason))
+
+def _share(meta: "_Meta", seen: dict) -> "_Meta":
+    """One copy of each list of column names, however many files share it (the parent's memory per
+    file is then a few hundred bytes, not the ~1,000 names of a file's features)."""
+    for name in ("features", "columns"):
+        v = tuple(getattr(meta, name))
+        setattr(meta, name, seen.setdefault(v, v))
+    return meta
+
+
+def _collect(tasks, metas, report) -> list[int]:
+    """Fill the report from the results; the indices of the files with rows, in input order."""
+    order = []
+    for i, ((file, _), m) in enumerate(zip(tasks, metas)):
+        report.warnings += [(file, w) for w in m.warnings]
+        if not m.ok:
+            report.skipped.append((file, m.reason))
             continue
         report.n_ok += 1
-        report.n_windows += len(df)
-        fams = df.attrs.get("families", {})
-        report.families[file] = fams
+        report.n_windows += m.n_rows
+        report.families[file] = m.families
+        order.append(i)
+    return order
+
+
+def _feature_order(metas) -> list[str]:
+    cols: dict[str, None] = {}
+    for m in metas:
+        cols.update(dict.fromkeys(m.features))
+    return list(cols)
+
+
+def _table_attrs(metas, order, report) -> dict:
+    computed: set[str] = set()
+    skipped_any: dict[str, str] = {}
+    for i in order:
+        fams = metas[i].families
         computed.update(fams.get("computed", []))
         for k, v in fams.get("skipped", {}).items():
             skipped_any.setdefault(k, v)
-        feature_cols.update(dict.fromkeys(df.attrs.get("features", [])))
-        frames.append(df)
-    if frames:
-        for f in frames:
-            f.attrs = {}
-        table = pd.concat(frames, ignore_index=True, sort=False)
-        # file, window, start, then every label column, then the features
-        first = [c for c in table.columns if c not in feature_cols]
-        table = table[first + [c for c in feature_cols if c in table.columns]]
-    else:
-        table = pd.DataFrame({"file": pd.Series(dtype=str), "window": pd.Series(dtype=np.int64),
-                              "t_start_s": pd.Series(dtype=np.float64)})
-    table.attrs = {"families": {"computed": [f for f in FAMILIES if f in computed], "skipped": skipped_any},
-                   "report": report.to_dict()}
-    return table, report
+    return {"families": {"computed": [f for f in FAMILIES if f in computed], "skipped": skipped_any},
+            "report": report.to_dict()}
 
 
 def save_features(df: pd.DataFrame, path: str | os.PathLike) -> Path:

@@ -1,0 +1,74 @@
+"""write_feature_table: the feature table written as it grows, on bounded memory (issue 18)."""
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from planetvib.data import write_recording
+from planetvib.errors import ConfigError
+from planetvib.features._table import feature_table, write_feature_table
+from planetvib.sim import Scenario, simulate
+
+
+@pytest.fixture(scope="session")
+def mixed_folder(tmp_path_factory):
+    """Five recordings, two kinds of channel set (with and without a positioned accelerometer), and a file
+    that is no recording: the columns differ between files."""
+    folder = tmp_path_factory.mktemp("mixed")
+    for i, acc in enumerate([(), (0,), (), (0,), ()]):
+        res = simulate(Scenario(duration_s=0.5, transient_s=0.05, snr_db=20.0, seed=i, eccentricity_um=10.0 * i,
+                                accelerometers_deg=acc, transfer_path="none"))
+        write_recording(folder / f"r{i}.mcap", samples=res.samples, sample_rate=res.sample_rate,
+                        channels=res.channels, units=res.units, labels=res.labels, tacho=res.tacho,
+                        encoders=res.encoders)
+    (folder / "broken.mcap").write_bytes(b"not an mcap file")
+    return folder
+
+
+@pytest.fixture(scope="session")
+def in_memory(mixed_folder):
+    return feature_table([mixed_folder], progress=False)
+
+
+@pytest.mark.parametrize("per_group", [1, 2, 64])
+def test_the_streamed_table_is_the_in_memory_table(tmp_path, mixed_folder, in_memory, per_group):
+    want, want_report = in_memory
+    out = tmp_path / "f.parquet"
+    report = write_feature_table([mixed_folder], out, progress=False, files_per_row_group=per_group)
+    got = pd.read_parquet(out)
+    assert "ring2.tan0.rms" in got.columns and got["ring2.tan0.rms"].isna().any() and got["ring2.tan0.rms"].notna().any()
+    pd.testing.assert_frame_equal(got, want)
+    assert got.attrs == want.attrs
+    assert report.summary() == want_report.summary() and report.n_ok == 5 and len(report.skipped) == 1
+    assert pq.ParquetFile(out).metadata.num_row_groups == math.ceil(5 / per_group)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.parquet"]       # no parts, no temporary left
+
+
+def test_a_second_run_with_the_checkpoint_computes_nothing(tmp_path, mixed_folder, in_memory):
+    parts = tmp_path / "parts"
+    write_feature_table([mixed_folder], tmp_path / "a.parquet", progress=False, checkpoint=parts)
+    again = write_feature_table([mixed_folder], tmp_path / "b.parquet", progress=False, checkpoint=parts)
+    assert again.n_resumed == 5
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "b.parquet"), in_memory[0])
+    assert len(list(parts.glob("*.parquet"))) == 5                          # kept for the caller
+
+
+def test_nothing_readable_gives_an_empty_table(tmp_path):
+    (tmp_path / "x.csv").write_text("a\n")
+    out = tmp_path / "f.parquet"
+    report = write_feature_table([tmp_path / "x.csv"], out, progress=False)
+    assert report.n_ok == 0 and len(pd.read_parquet(out)) == 0
+
+
+@pytest.mark.parametrize("value", [0, 1.5, True])
+def test_bad_row_group_size_is_one_clear_error(tmp_path, mixed_folder, value):
+    with pytest.raises(ConfigError, match="files_per_row_group"):
+        write_feature_table([mixed_folder], tmp_path / "f.parquet", progress=False, files_per_row_group=value)
+
+
+def test_a_missing_folder_is_one_clear_error(tmp_path, mixed_folder):
+    with pytest.raises(ConfigError, match="existing folder"):
+        write_feature_table([mixed_folder], tmp_path / "no" / "f.parquet", progress=False)
