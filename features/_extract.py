@@ -759,6 +759,23 @@ def extract_features(
                     samples_per_rev=samples_per_rev, labels=labels)
 
 
+def _bands(bands_hz) -> tuple:
+    """``bands_hz`` as a tuple of float pairs ``(lo, hi)`` with ``0 <= lo < hi``, finite; else one ConfigError."""
+    expected = "(lo, hi) pairs in Hz with 0 <= lo < hi, both finite"
+    if isinstance(bands_hz, (str, bytes)) or not isinstance(bands_hz, (list, tuple)):
+        raise ConfigError("bands_hz", bands_hz, expected)
+    out = []
+    for b in bands_hz:
+        if (isinstance(b, (str, bytes)) or not isinstance(b, (list, tuple)) or len(b) != 2
+                or any(isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) for v in b)):
+            raise ConfigError("bands_hz", bands_hz, expected)
+        lo, hi = float(b[0]), float(b[1])
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+            raise ConfigError("bands_hz", bands_hz, expected)
+        out.append((lo, hi))
+    return tuple(out)
+
+
 def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channels, harmonics, bands_hz,
              samples_per_rev, labels) -> pd.DataFrame:
     for attr in ("samples", "sample_rate", "channels", "labels", "path"):
@@ -768,12 +785,12 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     fs = float(recording.sample_rate)
     sidebands = _whole("sidebands", sidebands, 0, "a whole number of sidebands >= 0")
     harmonics = _whole("harmonics", harmonics, 1, "a whole number of mesh harmonics >= 1")
-    bands = tuple((float(lo), float(hi)) for lo, hi in bands_hz)
-    if any(not (0 <= lo < hi) for lo, hi in bands):
-        raise ConfigError("bands_hz", bands_hz, "(lo, hi) pairs in Hz with 0 <= lo < hi")
+    bands = _bands(bands_hz)
     if channels is None:
         names = list(recording.channels)
     else:
+        if not isinstance(channels, (str, list, tuple)):
+            raise ConfigError("channels", channels, "a channel name or a list of channel names")
         names = [channels] if isinstance(channels, str) else list(channels)
         for nm in names:
             if nm not in recording.channels:

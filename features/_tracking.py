@@ -432,6 +432,10 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
     if x.ndim != 2 or x.shape[0] < 4:
         raise ConfigError("samples", x.shape, "an array of shape (n >= 4,) or (n >= 4, n_channels)")
     n = x.shape[0]
+    if not kinematics.carrier_hz < 0.5 * fs:
+        raise ConfigError("carrier_hz", kinematics.carrier_hz, f"a carrier frequency below the recording's Nyquist "
+                          f"frequency, {0.5 * fs:g} Hz", "a carrier revolution shorter than two samples cannot be "
+                          "order-tracked: check the kinematics (the speed, the preset or --carrier-hz)")
     smoothing = int(tacho_smoothing)
     if smoothing > 1 and (smoothing < 5 or smoothing % 2 == 0):
         raise ConfigError("tacho_smoothing", tacho_smoothing, "an odd number of pulses >= 5, or 0 for none")
@@ -483,6 +487,9 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
         carrier_min = kinematics.carrier_hz
         n_revs = int(math.floor((n - 1) / fs * kinematics.carrier_hz + 1e-9))
         source = "nominal"
+    if n_revs > n:
+        raise ConfigError("carrier_hz", kinematics.carrier_hz, "a carrier that turns fewer times than the recording "
+                          f"has samples ({n})", f"the {source} speed gives {n_revs} revolutions: check the kinematics")
     if n_revs < 1:
         raise RecordingError("signal", f"spans less than one carrier revolution "
                              f"({(n - 1) / fs:.4g} s at carrier {kinematics.carrier_hz:g} Hz, "

@@ -47,7 +47,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
-from numba.core.errors import TypingError as NumbaTypingError
 
 from planetvib.data import Recording, read_encoders, read_labels, read_recording, write_recording
 from planetvib.encoders import EncoderTrack
@@ -67,13 +66,6 @@ OUTCOME: collections.Counter = collections.Counter()
 #: still fails it), and each has a strict xfail test below that starts failing once it is
 #: fixed: then remove the entry and its xfail mark.
 KNOWN_BUGS = {
-    "features: bands_hz not (lo, hi) pairs gives a ValueError/TypeError, not a ConfigError":
-        ("features/_extract.py", "<genexpr>", "for lo, hi in bands_hz", (ValueError, TypeError)),
-    "features: channels neither a str nor a sequence gives a TypeError, not a ConfigError":
-        ("features/_extract.py", "_extract", "list(channels)", (TypeError,)),
-    "features: a kinematic label of absurd frequency (carrier_hz=1e300) makes the angle plan overflow "
-    "(ValueError/OverflowError, or numba's TypingError on an int beyond int64), not a PlanetvibError":
-        ("features/_tracking.py", "_plan_angle", "", (ValueError, OverflowError, MemoryError, NumbaTypingError)),
     "model loader: a damaged zip (version field, deflate stream) gives zlib.error/NotImplementedError/..., "
     "not a ModelError":
         ("detect/_files.py", "_check_archive", "", (zlib.error, EOFError, NotImplementedError, RuntimeError)),
@@ -597,24 +589,18 @@ def test_a_schema_naming_os_system_is_refused_by_name(model, sentinel, tmp_path)
 # --- the bugs found, as fixed examples (strict xfail: they fail once the bug is fixed) ------------
 
 
-@pytest.mark.xfail(strict=True, raises=(ValueError, TypeError), reason="known bug: features/_extract.py _extract "
-                   "unpacks bands_hz without checking it (KNOWN_BUGS)")
 @pytest.mark.parametrize("bands", [[(100.0,)], [(1.0, 2.0, 3.0)], "10-200", [("a", 100.0)], 5])
-def test_known_bug_bands_hz_that_are_not_pairs(run, bands):
+def test_bands_hz_that_are_not_pairs(run, bands):
     with pytest.raises(ConfigError, match="^bands_hz: "):
         extract_features(run["full"], window_revs=1, bands_hz=bands)
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason="known bug: features/_extract.py _extract calls "
-                   "list(channels) on a non-sequence (KNOWN_BUGS)")
-def test_known_bug_channels_that_are_not_a_sequence(run):
+def test_channels_that_are_not_a_sequence(run):
     with pytest.raises(ConfigError, match="^channels: "):
         extract_features(run["full"], window_revs=1, channels=7)
 
 
-@pytest.mark.xfail(strict=True, raises=(ValueError, OverflowError, MemoryError, NumbaTypingError), reason="known bug: "
-                   "features/_tracking.py _plan_angle plans 1e300 revolutions a second (KNOWN_BUGS)")
-def test_known_bug_carrier_frequency_of_1e300_hz(run):
+def test_carrier_frequency_of_1e300_hz(run):
     with pytest.raises(PlanetvibError, match="carrier"):
         extract_features(run["full"], window_revs=1, labels={"carrier_hz": 1e300})
 
