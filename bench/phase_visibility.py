@@ -16,7 +16,7 @@ output member, 1024 lines, 80 MHz counter, the same disc errors in every
 run, since they are drawn from the seed) are read as a user would: the
 transmission error between them (µrad of output angle, uniform in carrier
 angle) and each encoder's elapsed-time IAS (rad/s), each minus the run
-without eccentricity (``planetvib.demo.visibility``, which the demo's report
+without eccentricity (``planetvib.app.visibility``, which the demo's report
 uses too), as an RMS over the record and in dB against the sequential
 pattern (index +1).
 

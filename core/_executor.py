@@ -39,7 +39,16 @@ def _guarded(fn: Callable, task: Any):
 
 
 @contextlib.contextmanager
-def _backend(jobs: int, scheduler: str | None):
+def backend(jobs: int, scheduler: str | None):
+    """The joblib backend of ``jobs`` local processes, or of a dask cluster at ``scheduler``.
+
+    Yields the keyword arguments of :class:`joblib.Parallel` (``n_jobs``);
+    inside the block every ``joblib.Parallel`` that takes them (the
+    cross-validation folds of :func:`planetvib.detect.train` and
+    :func:`~planetvib.detect.evaluate` with ``n_jobs=``) runs there: on the
+    cluster through joblib's dask backend (``n_jobs=-1``: every worker).
+    An unreachable scheduler is one ConfigError naming it.
+    """
     import joblib
     if scheduler is None:
         yield dict(n_jobs=jobs)
@@ -97,7 +106,7 @@ def run_tasks(fn: Callable, tasks: Iterable, *, jobs: int = 1, scheduler: str | 
                 yield out
             return
         import joblib
-        with _backend(jobs, scheduler) as kw:
+        with backend(jobs, scheduler) as kw:
             par = joblib.Parallel(return_as="generator_unordered", **kw)
             for out in par(joblib.delayed(_guarded)(fn, t) for t in tasks):
                 if bar is not None:

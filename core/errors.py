@@ -23,7 +23,7 @@ class ConfigError(PlanetvibError, ValueError):
         Dotted name of the offending API field (``gears.sun.teeth``,
         ``speed_rad_s``); never a command-line flag: the command line maps
         fields to its flags where it reports the error
-        (``planetvib.cli.main.FLAGS``).
+        (``planetvib.cli._flags.FLAGS``).
     value : Any
         The value received.
     expected : str

@@ -69,17 +69,21 @@ naming the file and the problem.
 with numpy views, without a per-message Python decoder.
 """
 
-from ._base import Recording, RecordingWarning
+from ._base import ACCELERATION_UNITS, STANDARD_GRAVITY, Recording, RecordingWarning
 from ._dataset import SPEC_FILE, DatasetSpec, dataset_summary, generate_dataset, is_dataset, parse_levels, read_manifest
 from ._foreign import read_csv_recording, read_mat_recording, read_npy_recording, read_wav_recording
 from ._mcap import RecordingWriter, write_recording
 from ._plots import plot_recording
-from ._recording import read_encoders, read_labels, read_mcap, read_recording
+from ._recording import _FORMATS, read_encoders, read_labels, read_mcap, read_recording
+
+#: The file name endings the readers take (``read_recording``), e.g. ``.mcap``, ``.csv.gz``.
+RECORDING_SUFFIXES = tuple(s for fmt in _FORMATS for s in fmt.suffixes)
 from ._ros2_imu import IMU_SCHEMA_NAME, IMU_SCHEMA_TEXT, ImuDecodeError, ImuMessages, decode_imu_messages
 from ._ros2_imu import JOINT_STATE_SCHEMA_NAME, JOINT_STATE_SCHEMA_TEXT, angle_edges, decode_joint_positions
 from ._schema import ENCODER_SCHEMA_NAME, ENCODER_SCHEMA_TEXT
 
 __all__ = [
+    "ACCELERATION_UNITS", "STANDARD_GRAVITY", "RECORDING_SUFFIXES",
     "Recording",
     "RecordingWarning",
     "read_recording",

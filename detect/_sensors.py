@@ -334,8 +334,8 @@ _UNITS_FIELD, _SI_ACCEL = "channel_units", "m/s^2"
 
 
 def accepted_units() -> tuple[str, ...]:
-    """The units a reader converts to m/s^2 (``channel_units``, :data:`planetvib.data._base.ACCELERATION_UNITS`)."""
-    from planetvib.data._base import ACCELERATION_UNITS    # the readers' table: one list of units
+    """The units a reader converts to m/s^2 (``channel_units``, :data:`planetvib.data.ACCELERATION_UNITS`)."""
+    from planetvib.data import ACCELERATION_UNITS    # the readers' table: one list of units
     return tuple(ACCELERATION_UNITS)
 
 

@@ -239,9 +239,7 @@ class Kinematics:
 
         system = sim.load_preset(preset) if isinstance(preset, (str, bytes)) or hasattr(preset, "__fspath__") \
             else preset
-        freqs = getattr(sim, "characteristic_frequencies", None)
-        if freqs is None:  # not (yet) exported by planetvib.sim
-            from planetvib.sim._simulate import characteristic_frequencies as freqs
+        freqs = sim.characteristic_frequencies
         labels = {k: float(v) for k, v in freqs(system, speed).items()}
         labels["speed_rad_s"] = speed
         kin = cls.from_labels(labels)

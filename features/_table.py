@@ -194,9 +194,9 @@ def warm_kernels() -> None:
 
 def _known_suffixes() -> tuple[str, ...]:
     try:
-        from planetvib.data import _recording
+        from planetvib.data import RECORDING_SUFFIXES
 
-        return tuple(s for fmt in _recording._FORMATS for s in fmt.suffixes)
+        return tuple(RECORDING_SUFFIXES)
     except (ImportError, AttributeError):  # the reader table is data's; fall back to ours
         return (".mcap",)
 
@@ -302,11 +302,8 @@ def _one(task):
     so that the process pool can pickle it.
     """
     _, file, extra, options, read_options = task
-    from planetvib import data
+    from planetvib.data import read_recording as read
 
-    read = getattr(data, "read_recording", None)
-    if read is None:  # pragma: no cover - data's __init__ being extended; its reader module has it
-        from planetvib.data._recording import read_recording as read
     with warnings.catch_warnings(record=True) as ws:
         warnings.simplefilter("always")
         try:

@@ -108,7 +108,8 @@ def test_scenario_errors_name_the_api_field(changes, field):
 def test_scenario_json_round_trips_the_encoder_fields():
     sc = Scenario(encoders=("ring1", "carrier"), encoder_lines=360, encoder_clock_hz=50e6, duration_s=0.5)
     d = json.loads(sc.to_json())
-    assert d["scenario_version"] == SCENARIO_VERSION == 2
+    # written in the version-2 form: version 3 added the positioned accelerometers, which it has none of
+    assert d["scenario_version"] == 2 and SCENARIO_VERSION == 3 and "accelerometers_deg" not in d
     assert (d["encoders"], d["encoder_lines"], d["encoder_clock_hz"]) == (["ring1", "carrier"], 360, 50e6)
     again = Scenario.from_json(sc.to_json())
     assert again == sc and again.hash == sc.hash
