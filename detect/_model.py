@@ -14,12 +14,13 @@ import numpy as np
 import pandas as pd
 
 from planetvib import vocab
-from planetvib.errors import ConfigError, ModelError
+from planetvib.errors import ConfigError, ModelError, PlanetvibError
 from planetvib.labels import DEFAULT_BINS, SeverityBins
 
 from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
-from ._domain import domain_card, file_verdict, fit_domain, speed_check, speed_domain, window_checks
+from ._domain import (DomainRules, domain_card, file_verdict, fit_domain, kinematics_check, kinematics_domain,
+                      model_importance, speed_check, speed_domain, window_checks)
 from ._files import CARD_VERSION, FORMAT, card_path, load_bundle, sha256
 from ._patterns import PATTERN_LABELS, PatternRegressor, class_edges
 from ._sensors import describe_channel, describe_encoder, missing_features_error, sensor_columns, sensor_needs
@@ -32,6 +33,9 @@ PROB_PREFIX = "prob_"
 
 #: Where a file's speed is read, in order: measured over each window, then the file's speed label.
 FILE_SPEED_COLUMNS = (MEASURED_SPEED, vocab.LABEL_SPEED_RAD_S)
+
+#: The per-window arrays of the domain check (``_domain.window_checks``), sliced per file.
+_CHECKS = ("outside", "novelty", "many", "novel", "families", "leaning", "win_out")
 
 
 def _versions() -> dict:
@@ -70,6 +74,21 @@ def card_sensors(card: dict) -> dict:
 
 def _none_if_nan(v):
     return None if v is None or not np.isfinite(v) else float(v)
+
+
+def _plain(obj):
+    """``obj`` with numpy scalars as Python ones and non-finite floats as None (JSON without NaN)."""
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
 
 
 class TrainedModel:
@@ -127,8 +146,30 @@ class TrainedModel:
         full[:, np.asarray(self.classifier.classes_, dtype=int)] = proba
         ecc = (np.clip(self.regressor.predict(Xc), 0.0, None) if self.regressor is not None
                else np.full(len(X), np.nan))
-        outside, novelty, win_out = window_checks(self.domain, X)
-        return {"proba": full, "ecc": ecc, "outside": outside, "novelty": novelty, "win_out": win_out}
+        return {"proba": full, "ecc": ecc, **window_checks(self.domain, self.rules, X)}
+
+    @property
+    def rules(self) -> DomainRules:
+        """The feature families and the importances of the domain check's family and leaning rules.
+
+        The importances stored at training; a model file from before them gets the model's own
+        (a random forest's, a linear model's coefficients) or none (gradient boosting, SVM: their
+        permutation importance needs the training rows), which the card's and the reasons' importance
+        method then says.
+        """
+        if getattr(self, "_rules", None) is None:
+            dom = self.domain if isinstance(self.domain, dict) else {}
+            if "importance_method" in dom:
+                imp, method = dom.get("importance"), dom["importance_method"]
+            else:
+                imp, method = model_importance(self.classifier, feature_names=self.feature_names)
+            self._rules = DomainRules(self.feature_names, imp, method)
+        return self._rules
+
+    @property
+    def kinematics(self) -> dict | None:
+        """The training kinematics (``_domain.kinematics_domain``), None without them or in an older file."""
+        return self.domain.get("kinematics") if isinstance(self.domain, dict) else None
 
     def predict(self, df: pd.DataFrame) -> pd.DataFrame:
         """Per-window predictions.
@@ -147,7 +188,9 @@ class TrainedModel:
             ``prob_<class>`` for every class; ``eccentricity_um`` (µm, NaN
             without a regressor); ``novelty_score``; ``features_outside``
             (count of features outside their training range); ``in_domain``
-            (the window's own domain verdict, see ``_domain.py``).
+            (the window's own domain verdict, see ``_domain.py``: its
+            features, its novelty score, its families, and the families the
+            model leans on most).
 
         Raises
         ------
@@ -175,18 +218,28 @@ class TrainedModel:
         out["in_domain"] = ~a["win_out"]
         return out
 
-    def score_files(self, df: pd.DataFrame) -> list[dict]:
+    def score_files(self, df: pd.DataFrame, *, read_options=None, recordings=None) -> list[dict]:
         """Per-file verdicts, aggregated from the windows of each file.
 
         The verdict of a file is the class of the highest mean probability
         over its windows; its eccentricity is the median of the windows'
         estimates; its domain verdict is described in ``_domain.py``.  A
-        file's verdict depends only on its own rows.
+        file's verdict depends only on its own rows (and signals).
 
         Parameters
         ----------
         df : pandas.DataFrame
             A feature table with a ``file`` column and the model's features.
+        read_options : mapping, optional
+            The reading options the table's files were read with
+            (``planetvib.data.read_recording``'s keywords: ``sample_rate``,
+            ``channels``, ...; ``{}`` for files that describe themselves).
+            Given, each file is read once more for the mesh-line check
+            (``_domain.mesh_line_check``): is the mesh line in its spectrum
+            where the model's kinematics and the file's speed put it?
+        recordings : mapping or callable, optional
+            ``{file: Recording}`` (keys as the ``file`` column), or a function
+            of the file giving its Recording, instead of reading them again.
 
         Returns
         -------
@@ -198,12 +251,15 @@ class TrainedModel:
             ``input.speed_rad_s``, else of its label ``speed_rad_s``; None
             without either); ``in_domain`` (bool); ``domain_reason`` (str,
             None when in domain); ``reliable`` (= ``in_domain``); ``domain``
-            (the figures behind the domain verdict, with ``speed``: the
-            file's speed against the trained range, ``check`` saying the
-            verdict in words, also when the speed was not checked);
-            ``windows``, a list of ``{window, t_start_s, class,
-            probabilities, eccentricity_um, in_domain}`` (a window's own
-            feature check; the speed is the file's).
+            (the figures behind the domain verdict: ``rules``, what each
+            window rule found; ``speed``, the file's speed against the
+            trained range; ``kinematics``, the speed agreement, the
+            kinematic labels and the mesh line; each with ``check``, the
+            verdict in words, also when not checked; ``notes``, the checks
+            that could not be made and why); ``windows``, a list of
+            ``{window, t_start_s, class, probabilities, eccentricity_um,
+            in_domain}`` (a window's own feature check; the speed and the
+            kinematics are the file's).
 
         Notes
         -----
@@ -211,8 +267,10 @@ class TrainedModel:
         (card ``trained_speed_range_rad_s``) by more than the tolerance of
         ``_domain.py`` is out of domain, its reason first naming the speed
         and the range ("speed 450 rad/s lies outside the trained range
-        100-300 rad/s ...").  A file without a speed, or a model without a
-        trained speed range, is not checked for speed.
+        100-300 rad/s ..."), then any kinematic rule that failed (measured
+        against stated speed, labels, mesh line: expected and found in Hz
+        and rad/s).  A file without a speed, or a model without a trained
+        speed range, is not checked for speed.
         """
         if not isinstance(df, pd.DataFrame) or "file" not in df.columns:
             raise ConfigError("features", "a table without a 'file' column", "a feature table with a 'file' column")
@@ -221,41 +279,76 @@ class TrainedModel:
         files = df["file"].astype(str).to_numpy()
         order, first = np.unique(files, return_index=True)
         order = order[np.argsort(first)]
-        win = df["window"].to_numpy() if "window" in df.columns else np.arange(len(df))
-        t0 = df["t_start_s"].to_numpy(dtype=float) if "t_start_s" in df.columns else np.full(len(df), np.nan)
         # the file's speed: measured over its windows, else its speed label (the check's order)
         speeds = [(c, np.array(pd.to_numeric(df[c], errors="coerce"), dtype=float))
                   for c in FILE_SPEED_COLUMNS if c in df.columns]
-        speed_dom = self.speed_domain
-        out = []
-        for f in order:
-            idx = np.flatnonzero(files == f)
-            p = a["proba"][idx].mean(axis=0)
-            e = a["ecc"][idx]
-            ecc = float(np.median(e)) if self.regressor is not None and np.isfinite(e).all() else None
-            in_dom, reason, details = file_verdict(self.domain, self.feature_names, X[idx], a["outside"][idx],
-                                                   a["novelty"][idx], a["win_out"][idx])
-            fs, fcol = next(((float(np.median(v[idx][np.isfinite(v[idx])])), c) for c, v in speeds
-                             if np.isfinite(v[idx]).any()), (None, None))
-            speed_ok, speed_reason, details["speed"] = speed_check(speed_dom, fs)
-            details["speed"]["speed_column"] = fcol
-            if not speed_ok:
-                in_dom, reason = False, speed_reason + (f"; {reason}" if reason else "")
-            elif reason and details["speed"]["in_range"] is None:
-                reason += "; " + details["speed"]["check"]
-            windows = [{"window": int(win[i]) if pd.notna(win[i]) else None,
-                        "t_start_s": _none_if_nan(t0[i]),
-                        "class": self.classes[int(a["proba"][i].argmax())],
-                        "probabilities": {c: float(a["proba"][i, j]) for j, c in enumerate(self.classes)},
-                        "eccentricity_um": _none_if_nan(a["ecc"][i]),
-                        "in_domain": bool(not a["win_out"][i])} for i in idx]
-            out.append({"file": str(f), "class": self.classes[int(p.argmax())],
-                        "probabilities": {c: float(p[j]) for j, c in enumerate(self.classes)},
-                        "eccentricity_um": ecc, "n_windows": int(len(idx)), "speed_rad_s": fs,
-                        "in_domain": bool(in_dom),
-                        "domain_reason": reason, "reliable": bool(in_dom), "domain": details,
-                        "windows": windows})
-        return out
+        signal = self._signal_reader(read_options, recordings)
+        return [self._score_file(df, X, a, np.flatnonzero(files == f), str(f), speeds, signal) for f in order]
+
+    def _score_file(self, df, X, a, idx, f, speeds, signal) -> dict:
+        """One file's result of :meth:`score_files` (rows ``idx`` of the table)."""
+        p = a["proba"][idx].mean(axis=0)
+        e = a["ecc"][idx]
+        ecc = float(np.median(e)) if self.regressor is not None and np.isfinite(e).all() else None
+        checks = {k: a[k][idx] for k in _CHECKS}
+        in_dom, reason, details = file_verdict(self.domain, self.rules, self.feature_names, X[idx], checks)
+        fs, fcol = next(((float(np.median(v[idx][np.isfinite(v[idx])])), c) for c, v in speeds
+                         if np.isfinite(v[idx]).any()), (None, None))
+        speed_ok, speed_reason, details["speed"] = speed_check(self.speed_domain, fs)
+        details["speed"]["speed_column"] = fcol
+        sidebands = (self.card.get("extraction") or {}).get("sidebands", vocab.DEFAULT_SIDEBANDS)
+        kin_ok, kin_reason, details["kinematics"] = kinematics_check(
+            self.kinematics, df.iloc[idx], recorded="kinematics" in self.domain, signal=signal(f),
+            sidebands=int(sidebands))
+        first = [r for ok, r in ((speed_ok, speed_reason), (kin_ok, kin_reason)) if not ok]
+        if first:
+            in_dom, reason = False, "; ".join(first + ([reason] if reason else []))
+        elif reason and details["speed"]["in_range"] is None:
+            reason += "; " + details["speed"]["check"]
+        details["notes"] = [t for t in [details["speed"]["check"]] + [
+            details["kinematics"][k]["check"] for k in ("speed_agreement", "labels", "mesh_line")
+            if k in details["kinematics"]] if " not checked: " in t or t.startswith("speed not checked")]
+        win, t0 = df["window"].to_numpy() if "window" in df.columns else np.arange(len(df)), (
+            df["t_start_s"].to_numpy(dtype=float) if "t_start_s" in df.columns else np.full(len(df), np.nan))
+        windows = [{"window": int(win[i]) if pd.notna(win[i]) else None, "t_start_s": _none_if_nan(t0[i]),
+                    "class": self.classes[int(a["proba"][i].argmax())],
+                    "probabilities": {c: float(a["proba"][i, j]) for j, c in enumerate(self.classes)},
+                    "eccentricity_um": _none_if_nan(a["ecc"][i]),
+                    "in_domain": bool(not a["win_out"][i])} for i in idx]
+        return {"file": f, "class": self.classes[int(p.argmax())],
+                "probabilities": {c: float(p[j]) for j, c in enumerate(self.classes)},
+                "eccentricity_um": ecc, "n_windows": int(len(idx)), "speed_rad_s": fs, "in_domain": bool(in_dom),
+                "domain_reason": reason, "reliable": bool(in_dom), "domain": _plain(details), "windows": windows}
+
+    def _signal_reader(self, read_options, recordings):
+        """A function of a file giving what the mesh-line check needs: ``(samples, rate, channels)`` of the
+        model's accelerometer channels, a reason why not (str), or None when no signals were asked for."""
+        if read_options is None and recordings is None:
+            return lambda f: None
+        chans = list((card_sensors(self.card).get("accel") or {}).get("channels") or [])
+        given = recordings if callable(recordings) or recordings is None else {str(k): v for k, v in
+                                                                               dict(recordings).items()}
+
+        def read(f):
+            if not chans:
+                return "the model uses no accelerometer channel"
+            try:
+                rec = given(f) if callable(given) else (given or {}).get(f)
+                if rec is None and read_options is not None:
+                    from planetvib.data import read_recording
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")      # the feature stage has said its warnings already
+                        rec = read_recording(f, **dict(read_options))
+            except (PlanetvibError, OSError) as exc:
+                return f"the file could not be read again ({exc})"
+            if rec is None:
+                return "no recording was given for it"
+            present = [c for c in chans if c in list(rec.channels)]
+            if not present:
+                return f"the recording has none of the model's channels ({', '.join(chans)})"
+            cols = [list(rec.channels).index(c) for c in present]
+            return np.asarray(rec.samples)[:, cols], float(rec.sample_rate), present
+        return read
 
     @property
     def speed_domain(self) -> dict | None:
@@ -579,6 +672,22 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
                       n_jobs=n_jobs, progress=progress, sensors=sensors)
 
 
+def _fit_domain(p: Prepared, clf, Xc: np.ndarray, *, random_state: int) -> tuple[dict, DomainRules]:
+    """The model file's ``domain``: ranges and novelty (``fit_domain``), the trained speeds (issue 15), what the
+    fitted classifier ``clf`` leans on and the training kinematics (issue 18); with the rules made of them."""
+    domain = fit_domain(p.X, p.groups, random_state=random_state)
+    rs = run_speeds(p)
+    # the speeds the model knows (issue 15): score flags a recording outside their range
+    domain["speed"] = speed_domain(rs.speed, rs.source) if rs is not None else None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        imp, method = model_importance(clf, Xc, p.y, p.feature_names, random_state=random_state)
+    domain["importance"], domain["importance_method"] = imp, method
+    # the kinematics the model knows: score checks a file's speeds, labels and mesh line against them
+    domain["kinematics"] = kinematics_domain(p.rows, p.measured_speed, p.groups, p.X, p.feature_names)
+    return domain, DomainRules(p.feature_names, imp, method)
+
+
 def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_state, n_jobs, progress, sensors):
     Xc = finite_or_nan(p.X)
 
@@ -634,10 +743,7 @@ def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_stat
         reg.fit(Xc[fit_rows], target[fit_rows])
         cv_card["regressor_mae_um"] = reg_card["mae_um"]
 
-    domain = fit_domain(p.X, p.groups, random_state=random_state)
-    rs = run_speeds(p)
-    # the speeds the model knows (issue 15): score flags a recording outside their range
-    domain["speed"] = speed_domain(rs.speed, rs.source) if rs is not None else None
+    domain, rules = _fit_domain(p, clf, Xc, random_state=random_state)
     card = {
         "card_version": CARD_VERSION,
         **_versions(),
@@ -662,7 +768,7 @@ def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_stat
         "pipeline": {"classifier": _one_line(clf), "regressor": _one_line(reg) if reg is not None else None},
         "cv": cv_card,
         "regressor": reg_card,
-        "domain": domain_card(domain, p.feature_names),
+        "domain": domain_card(domain, p.feature_names, rules),
         "evaluation": None,
         "random_state": int(random_state),
     }
