@@ -280,6 +280,7 @@ def test_a_file_out_in_the_family_the_model_leans_on_is_out_of_domain_and_the_re
                      r"\(importance: mean decrease in impurity", r["domain_reason"])
 
 
+@pytest.mark.filterwarnings("ignore:Bins whose width are too small")     # 255 quantile bins of 120 rows
 def test_a_model_without_importances_of_its_own_gets_a_family_permutation_importance():
     df = _leaning_table(0, runs=6, windows=10)       # 120 rows: the boosting's leaves hold at least 20
     names = [c for c in df.columns if c.startswith(("a1.", "a2."))]
