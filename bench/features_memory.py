@@ -34,7 +34,7 @@ from pathlib import Path
 
 CHILD = r"""
 import resource, sys, time
-from planetvib.features._table import feature_table, save_features, write_feature_table
+from planetvib.features import feature_table, save_features, write_feature_table
 method, folder, out = sys.argv[1:4]
 t = time.perf_counter()
 if method == "table":

@@ -46,7 +46,10 @@ def add_parser(sub) -> None:
 
 @command("features")
 def _cmd_features(args) -> int:
-    from planetvib.features import feature_table, save_features
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    from planetvib.features import write_feature_table
     out = _check_output(args.output, "--output")
     if args.labels and not Path(args.labels).is_file():
         raise ConfigError("--labels", args.labels, "an existing CSV file with a 'file' column")
@@ -56,10 +59,10 @@ def _cmd_features(args) -> int:
         opts["kinematics"] = kin
     # each file's rows are kept here as they come: a killed run started again resumes
     parts = out.parent / f".{out.name}.parts"
-    df, rep = feature_table(args.inputs, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
-                            labels=args.labels, read_options=_read_options(args), checkpoint=parts, **opts)
-    # what scoring must do again to get the same features
-    df.attrs["extraction"] = {k: v for k, v in _extraction_options(args).items()}
+    # written as it grows, on bounded memory; "extraction": what scoring must do again to get the same features
+    rep = write_feature_table(args.inputs, out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
+                              labels=args.labels, read_options=_read_options(args), checkpoint=parts,
+                              attrs={"extraction": dict(_extraction_options(args))}, write_empty=False, **opts)
     summary = _flags_in_text(rep.summary(), FLAGS["features"])
     if rep.n_ok == 0 and len(rep.skipped) == 1:
         # one file, skipped: its reason goes into the error line alone, not twice
@@ -68,8 +71,8 @@ def _cmd_features(args) -> int:
     print(summary)
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep, shown=True)
-    save_features(df, out)
     shutil.rmtree(parts, ignore_errors=True)
-    print(f"wrote {out}: {len(df)} windows x {sum(vocab.is_feature_column(c, df[c].dtype) for c in df.columns)} "
-          "features")
+    schema = pq.read_schema(out)
+    n_features = sum(vocab.is_feature_column(f.name, np.dtype(f.type.to_pandas_dtype())) for f in schema)
+    print(f"wrote {out}: {rep.n_windows} windows x {n_features} features")
     return 0

@@ -20,7 +20,7 @@ tsa, tsa_signals, TsaSignals, condition_indicators
     residual and difference signals, FM0, FM4, M6A, M8A, NA4, ER.
 extract_features, feature_names, FAMILIES, KINEMATIC_FAMILIES, DEFAULT_BANDS_HZ
     The features of one recording, one row per window.
-feature_table, save_features, FeatureReport, warm_kernels
+feature_table, write_feature_table, save_features, FeatureReport, warm_kernels
     Many recordings in parallel; the parquet file.
 ias, transmission_error, encoder_features, encoder_feature_names, EncoderFeatures
     Shaft encoders: instantaneous angular speed by the elapsed-time method,
@@ -57,7 +57,7 @@ from planetvib.features._encoder import (
     ias,
     transmission_error,
 )
-from planetvib.features._table import FeatureReport, feature_table, save_features, warm_kernels
+from planetvib.features._table import FeatureReport, feature_table, save_features, warm_kernels, write_feature_table
 
 __all__ = [
     "Kinematics",
@@ -67,6 +67,6 @@ __all__ = [
     "spectral_kurtosis", "envelope",
     "INDICATORS", "TsaSignals", "tsa", "tsa_signals", "condition_indicators",
     "DEFAULT_BANDS_HZ", "FAMILIES", "KINEMATIC_FAMILIES", "extract_features", "feature_names",
-    "FeatureReport", "feature_table", "save_features", "warm_kernels",
+    "FeatureReport", "feature_table", "write_feature_table", "save_features", "warm_kernels",
     "ias", "transmission_error", "encoder_features", "encoder_feature_names", "EncoderFeatures",
 ]

@@ -139,17 +139,33 @@ def _save_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
     # the attrs go into the file's metadata by hand: pandas deep-copies a frame's attrs on every column
     # access, which made writing a part with its ~1,000 feature names cost seconds
     attrs = {**df.attrs, "warnings": list(ws)}
-    bare = pd.DataFrame(df, copy=False)
-    bare.attrs = {}
-    table = pa.Table.from_pandas(bare, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
-                                           b"PANDAS_ATTRS": json.dumps(attrs).encode()})
+    table = _arrow_table(df).replace_schema_metadata({b"PANDAS_ATTRS": json.dumps(attrs).encode()})
     try:
         folder.mkdir(exist_ok=True)
         with atomic_path(folder / f"{key}.parquet") as tmp:
             pq.write_table(table, tmp)
     except OSError as exc:
         warnings.warn(f"checkpoint {folder}: {exc}; an interrupted run would start over", stacklevel=3)
+
+
+def _arrow_table(df: pd.DataFrame):
+    """``df`` as a pyarrow Table, its numeric columns a block per dtype (pyarrow's ``from_pandas`` took 0.09 s
+    for a window table's ~1,000 columns, this 0.01 s); the others through pyarrow's pandas conversion.
+    ``pandas.read_parquet`` gives the same frame back (``tests/test_feature_stream.py``)."""
+    import pyarrow as pa
+
+    arrays: list = [None] * df.shape[1]
+    groups: dict = {}
+    for j, dt in enumerate(df.dtypes):
+        if isinstance(dt, np.dtype) and dt.kind in "fiu":
+            groups.setdefault(dt, []).append(j)
+        else:
+            arrays[j] = pa.Array.from_pandas(df.iloc[:, j])
+    for dt, idx in groups.items():
+        block = np.ascontiguousarray(df.iloc[:, idx].to_numpy(dtype=dt).T)
+        for k, j in enumerate(idx):
+            arrays[j] = pa.array(block[k])
+    return pa.Table.from_arrays(arrays, names=[str(c) for c in df.columns])
 
 
 def _load_part(folder: Path, key: str):
@@ -417,6 +433,8 @@ def write_feature_table(
     read_options: Mapping[str, Any] | None = None,
     checkpoint: str | os.PathLike | None = None,
     files_per_row_group: int = FILES_PER_ROW_GROUP,
+    attrs: Mapping[str, Any] | None = None,
+    write_empty: bool = True,
     **options,
 ) -> "FeatureReport":
     """The table of :func:`feature_table`, written to one parquet file as it grows, on bounded memory.
@@ -444,6 +462,12 @@ def write_feature_table(
         beside ``path``, removed once the table is written.
     files_per_row_group : int
         >= 1.
+    attrs : mapping, optional
+        Added to the table's ``attrs`` (``planetvib features`` stores the
+        extraction options there, for scoring).
+    write_empty : bool
+        Write the file when no input gave rows (a table without rows); False
+        leaves ``path`` untouched then.
 
     Returns
     -------
@@ -475,8 +499,10 @@ def write_feature_table(
                      options=options, checkpoint=parts, keep=keep)
         order = _collect(tasks, metas, report)
         files = [parts / f"{metas[i].key or unkeyed[i]}.parquet" for i in order]
-        _stream_parts(files, target, feature_cols=_feature_order([metas[i] for i in order]),
-                      attrs=_table_attrs(metas, order, report), per_group=files_per_row_group)
+        if files or write_empty:
+            _stream_parts(files, target, feature_cols=_feature_order([metas[i] for i in order]),
+                          attrs={**_table_attrs(metas, order, report), **dict(attrs or {})},
+                          per_group=files_per_row_group)
     finally:
         if own:
             shutil.rmtree(parts, ignore_errors=True)
