@@ -633,11 +633,12 @@ MESH_SCALES = (0.5, 2.0)
 MESH_PASSBAND = 0.9
 #: Where the kinematics put it, the pattern must match the spectrum at least this fraction as well as at
 #: the scale that fits best (the match: the lines' amplitudes weighted by their training amplitudes).  An
-#: assumption, set between what the design runs gave (``tests/test_domain_kinematics.py``'s kind: the
-#: paper preset's ring2.tan0, 0 and 40 µm, 1 s): read at the right rate 0.96-0.99 (the best fit is within
-#: a bin of the expected place), at 0.95 times the rate 0.41-0.61, at 0.9 times 0.07-0.36, at 0.8 times
-#: 0.00-0.15, at 0.5, 1.25 and 2 times at most 0.12.  So a rate (or a speed) wrong by 10 % or more is
-#: refused, one wrong by 5 % may pass: the range and family rules remain for it.
+#: assumption, set between what the design runs gave: the paper preset's ring2.tan0 at 121 rad/s, 0 and
+#: 40 µm, 1 s runs (a model on 4 seeds of 0, 40, 80 µm) read at the right rate 0.96-0.99, at 0.95 times
+#: the rate 0.41-0.61, at 0.9 times 0.07-0.36, at 0.8 times 0.00-0.15, at 0.5, 1.25 and 2 times at most
+#: 0.12; the 0.5 s run of ``tests/test_domain_kinematics.py`` 0.86 at the right rate, 0.05 at 0.8 times.
+#: So a rate (or a speed) wrong by 10 % or more is refused, one wrong by 5 % may pass: the range and
+#: family rules remain for it.
 MESH_MATCH_FRAC = 0.5
 #: Distinct gear sets a model's kinematics record at most (the most frequent, by training rows).
 MAX_KINEMATIC_SETS = 12
