@@ -105,6 +105,16 @@ def _add_jobs(parser, what: str = "worker processes") -> None:
     parser.add_argument("--jobs", type=_positive_int("--jobs"), default=n, help=f"{what} (default {why})")
 
 
+def _add_cluster_args(parser, what: str) -> None:
+    """``--jobs`` and ``--scheduler`` of the commands whose parallel part is joblib's (train, evaluate)."""
+    parser.add_argument("--jobs", type=_positive_int("--jobs"), default=1,
+                        help=f"worker processes for {what} (default 1: a feature table's folds are small, and "
+                             "starting workers costs about a second; give more for a large table)")
+    parser.add_argument("--scheduler", type=_scheduler_address, metavar="tcp://HOST:PORT",
+                        help=f"run {what} on a dask.distributed cluster (joblib's dask backend; needs "
+                             "planetvib[dask])")
+
+
 def _check_output(path: str, option: str) -> Path:
     """An output file must go into an existing folder: say so before any work."""
     p = Path(path)

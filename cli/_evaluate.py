@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 from planetvib.cli._args import SENSOR_CHOICES, _parse_bins, _read_features
-from planetvib.cli._common import _output_folder, _positive_int, command
+from planetvib.cli._common import _add_cluster_args, _output_folder, _positive_int, command
 
 
 def _speed_band(text: str) -> tuple[float, float]:
@@ -86,6 +86,7 @@ def add_parser(sub) -> None:
     ev.add_argument("--json", action="store_true", help="print the report as one JSON object")
     ev.add_argument("--report", metavar="DIR", help="write report.md, report.json, confusion_matrix.png (and speed.png "
                                                    "with a speed evaluation) there")
+    _add_cluster_args(ev, "the cross-validation folds")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -98,10 +99,12 @@ def _cmd_evaluate(args) -> int:
         model = TrainedModel.from_file(model)
     if args.report:
         _output_folder(args.report, "--report").mkdir(parents=True, exist_ok=True)
-    rep = evaluate(df, model=model, target=args.target, group=args.group, bins=_parse_bins(args.bins),
-                   feature_select=args.select, sensors=args.sensors, held_out_speeds=args.held_out_speeds,
-                   leave_speed_out=args.leave_speed_out, allow_window_split=args.allow_window_split,
-                   report_dir=args.report, progress=not args.quiet)
+    from planetvib._executor import backend
+    with backend(args.jobs, args.scheduler) as par:
+        rep = evaluate(df, model=model, target=args.target, group=args.group, bins=_parse_bins(args.bins),
+                       feature_select=args.select, sensors=args.sensors, held_out_speeds=args.held_out_speeds,
+                       leave_speed_out=args.leave_speed_out, allow_window_split=args.allow_window_split,
+                       report_dir=args.report, progress=not args.quiet, n_jobs=par["n_jobs"])
     if args.json:
         print(json.dumps(rep, indent=1, allow_nan=False))
         return 0

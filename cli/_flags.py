@@ -62,8 +62,8 @@ FLAGS: dict[str, dict[str, str]] = {
     # score's channels are the model's: a recording without them names its columns with --channel
     "score": {**_READ_FLAGS, **_KINEMATICS_FLAGS, "model": "--model", "inputs": "FILE",
               "channels": "--channel NAME=COLUMN"},
-    "train": {**_MODEL_FLAGS, "output": "--output"},
-    "evaluate": {**_MODEL_FLAGS, "allow_window_split": "--allow-window-split", "report_dir": "--report",
+    "train": {**_MODEL_FLAGS, **_PARALLEL_FLAGS, "output": "--output"},
+    "evaluate": {**_MODEL_FLAGS, **_PARALLEL_FLAGS, "allow_window_split": "--allow-window-split", "report_dir": "--report",
                  "held_out_speeds": "--held-out-speeds", "leave_speed_out": "--leave-speed-out"},
     "plot": {"path": "FILE", "revs": "--revs", "output": "--output"},
 }

@@ -58,7 +58,7 @@ def _score_files(tm, df, args) -> list[dict]:
     columns is read once more, to offer all of its columns in the error (the table has the picked ones only)."""
     from planetvib.detect import MissingSensorsError
     try:
-        return tm.score_files(df)
+        return tm.score_files(df, read_options=_read_options(args))
     except MissingSensorsError as exc:
         if args.channel and "accel" in exc.lacking and "file" in df.columns and len(df):
             columns = _file_columns(df["file"].iloc[0], args)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from planetvib.cli._args import SENSOR_CHOICES, _parse_bins, _read_features
-from planetvib.cli._common import _check_output, _needs_lines, _positive_int, command
+from planetvib.cli._common import _add_cluster_args, _check_output, _needs_lines, _positive_int, command
 
 
 def _add_model_args(p) -> None:
@@ -39,16 +39,19 @@ def add_parser(sub) -> None:
     tr.add_argument("features", metavar="FEATURES.parquet", help="a feature table (planetvib features)")
     tr.add_argument("-o", "--output", required=True, metavar="MODEL.skops", help="the model file to write")
     _add_model_args(tr)
+    _add_cluster_args(tr, "the candidates' cross-validation folds")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 @command("train")
 def _cmd_train(args) -> int:
+    from planetvib._executor import backend
     from planetvib.detect import train
     out = _check_output(args.output, "--output")
     df = _read_features(args.features)
-    tm = train(df, target=args.target, group=args.group, model=args.model_arg, bins=_parse_bins(args.bins),
-               feature_select=args.select, sensors=args.sensors, progress=not args.quiet)
+    with backend(args.jobs, args.scheduler) as par:
+        tm = train(df, target=args.target, group=args.group, model=args.model_arg, bins=_parse_bins(args.bins),
+                   feature_select=args.select, sensors=args.sensors, progress=not args.quiet, n_jobs=par["n_jobs"])
     tm.card["extraction"] = df.attrs.get("extraction")
     mpath, cpath = tm.save(out)
     card = tm.card
