@@ -156,15 +156,19 @@ def _arrow_table(df: pd.DataFrame):
 
     arrays: list = [None] * df.shape[1]
     groups: dict = {}
-    for j, dt in enumerate(df.dtypes):
-        if isinstance(dt, np.dtype) and dt.kind in "fiu":
-            groups.setdefault(dt, []).append(j)
-        else:
-            arrays[j] = pa.Array.from_pandas(df.iloc[:, j])
-    for dt, idx in groups.items():
-        block = np.ascontiguousarray(df.iloc[:, idx].to_numpy(dtype=dt).T)
-        for k, j in enumerate(idx):
-            arrays[j] = pa.array(block[k])
+    attrs, df.attrs = df.attrs, {}            # every iloc would deep-copy them
+    try:
+        for j, dt in enumerate(df.dtypes):
+            if isinstance(dt, np.dtype) and dt.kind in "fiu":
+                groups.setdefault(dt, []).append(j)
+            else:
+                arrays[j] = pa.Array.from_pandas(df.iloc[:, j])
+        for dt, idx in groups.items():
+            block = np.ascontiguousarray(df.iloc[:, idx].to_numpy(dtype=dt).T)
+            for k, j in enumerate(idx):
+                arrays[j] = pa.array(block[k])
+    finally:
+        df.attrs = attrs
     return pa.Table.from_arrays(arrays, names=[str(c) for c in df.columns])
 
 
