@@ -76,6 +76,8 @@ SPEED_HISTOGRAM_BINS = 10
 #: The spawn key of the nominal speed draw, so that its stream is never one
 #: of the nuisance draws' (numpy ``SeedSequence(..., spawn_key=)``).
 _SPEED_DRAW = (1,)
+#: A generation of at least this many runs to make says first about how long it will take (with a progress bar).
+ESTIMATE_FROM_RUNS = 10
 
 
 def parse_levels(text: str, option: str) -> list[float]:
@@ -541,6 +543,8 @@ def generate_dataset(folder, spec: DatasetSpec | None = None, *, jobs: int = 1, 
     write_manifest(folder, list(rows.values()))
     if todo and (jobs > 1 or scheduler):
         _warm_numba_cache(spec)
+    if progress and len(todo) >= ESTIMATE_FROM_RUNS:
+        _say_estimate(spec, len(todo), already, workers=None if scheduler else jobs)
     failed = []
     generated = 0
     last = time.monotonic()
@@ -561,6 +565,51 @@ def generate_dataset(folder, spec: DatasetSpec | None = None, *, jobs: int = 1, 
         write_manifest(folder, list(rows.values()))
     return GenerationReport(planned=len(runs), already_done=already, generated=generated, failed=failed,
                             wall_s=time.perf_counter() - t0)
+
+
+def estimate_run_s(spec: DatasetSpec) -> float:
+    """About how long one run of the spec takes in one worker, s, from four short trial runs.
+
+    At the lowest and the highest nominal speed, runs of 0.01 and 0.03 s
+    (no transient) give the setup time (static equilibrium, the step) and the
+    time per simulated second; a run costs the setup plus its duration and
+    transient at that rate, averaged over the two speeds.  The kernels are
+    compiled (or loaded from numba's cache) first, outside the timing.
+    """
+    from planetvib.sim import Scenario, simulate
+
+    _warm_numba_cache(spec)
+    system = _system(spec.preset)
+    per_run = []
+    for speed in spec.nominal_speed_bounds():
+        t = []
+        for dur in (0.01, 0.03):
+            sc = Scenario(preset=spec.preset, speed_rad_s=speed, duration_s=dur, transient_s=0.0,
+                          sample_rate_hz=spec.sample_rate_hz, encoders=spec.encoders,
+                          encoder_lines=spec.encoder_lines, encoder_clock_hz=spec.encoder_clock_hz,
+                          accelerometers_deg=spec.accelerometers_deg, transfer_path=spec.transfer_path)
+            t0 = time.perf_counter()
+            simulate(sc, system=system)
+            t.append(time.perf_counter() - t0)
+        rate = max((t[1] - t[0]) / 0.02, 0.0)
+        setup = max(t[0] - 0.01 * rate, 0.0)
+        per_run.append(setup + rate * (spec.duration_s + spec.transient_s))
+    return float(sum(per_run) / len(per_run))
+
+
+def _say_estimate(spec: DatasetSpec, n_todo: int, n_done: int, *, workers: int | None) -> None:
+    """One line on stderr before a long generation: the runs to make and about how long they take."""
+    import sys
+
+    per = estimate_run_s(spec)
+    if workers is None:
+        print(f"generate: {n_todo} runs to make ({n_done} already done), about {per:.1f} s each in one worker; "
+              "the cluster's share depends on its workers", file=sys.stderr)
+        return
+    total = per * n_todo / workers
+    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
+    print(f"generate: {n_todo} runs to make ({n_done} already done), about {when} with {workers} worker"
+          f"{'s' if workers > 1 else ''} ({per:.1f} s a run, from 4 short trial runs)", file=sys.stderr)
 
 
 def _warm_numba_cache(spec: DatasetSpec) -> None:

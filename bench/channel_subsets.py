@@ -1,0 +1,95 @@
+"""Held-out-seed balanced accuracy per channel subset of one feature table (issue 16).
+
+The same evaluation (``planetvib.detect.evaluate``: grouped folds, and the
+held-out dataset seeds, per speed, windows and file verdicts) on the
+feature table restricted to each subset of its channels: the rigid-body
+channels of ring 2 with the encoders (the figures of the encoder issue),
+one positioned accelerometer (tangential and radial, or tangential alone)
+with the encoders, the positioned accelerometer alone, the encoders alone.
+The shared ``input.speed_rad_s`` stays in every subset.
+
+The table must come from a dataset with a positioned accelerometer, e.g.::
+
+    planetvib generate -o ds16a --accelerometers 0 --seeds 16 --snr-db 20
+    planetvib features ds16a -o ds16a.parquet
+    python bench/channel_subsets.py ds16a.parquet [--model patterns] [--angle 0] [--json out.json]
+
+Measured (2026-12-18, 288 runs: 9 levels, 121 and 378 rad/s, 16 seeds,
+20 dB; the pattern estimator; windows (file verdicts)):
+
+| channels | 121 rad/s | 378 rad/s | MAE |
+| --- | --- | --- | --- |
+| ring2 alpha_z, ax, ay + encoders | 0.960 (0.974) | 0.973 (0.984) | 2.48 µm |
+| tan0 + rad0 + encoders | 0.967 (0.979) | 0.986 (0.990) | 2.19 µm |
+| tan0 + encoders | 0.960 (0.974) | 0.973 (0.974) | 2.31 µm |
+| tan0 + rad0 | 0.846 (0.888) | 0.852 (0.867) | 4.99 µm |
+| tan0 | 0.838 (0.852) | 0.825 (0.823) | 5.38 µm |
+| encoders | 0.756 (0.745) | 0.792 (0.826) | 4.66 µm |
+
+Nothing here is timed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+
+
+def subsets(angle: int) -> dict[str, tuple[str, ...]]:
+    tan, rad = f"ring2.tan{angle}.", f"ring2.rad{angle}."
+    enc = ("enc.", "te.")
+    return {
+        "ring2 alpha_z, ax, ay + encoders": ("ring2.alpha_z.", "ring2.ax.", "ring2.ay.") + enc,
+        f"tan{angle} + rad{angle} + encoders": (tan, rad) + enc,
+        f"tan{angle} + encoders": (tan,) + enc,
+        f"tan{angle} + rad{angle}": (tan, rad),
+        f"tan{angle}": (tan,),
+        "encoders": enc,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("table", help="a feature table (planetvib features) of a dataset with --accelerometers")
+    ap.add_argument("--model", default="patterns", help="candidate name (default patterns)")
+    ap.add_argument("--angle", type=int, default=0, help="the positioned accelerometer's angle, deg")
+    ap.add_argument("--json", help="write the figures here")
+    args = ap.parse_args(argv)
+    import pandas as pd
+
+    from planetvib import vocab
+    from planetvib.detect import evaluate
+
+    warnings.simplefilter("ignore")
+    df = pd.read_parquet(args.table)
+    feats = [c for c in df.columns if vocab.is_feature_name(c)]
+    families = subsets(args.angle)
+    known = {p for keep in families.values() for p in keep}
+
+    def family(c):
+        return next((p for p in known if c.startswith(p)), None)
+
+    out = {}
+    print(f"{'channels':36s} per speed (rad/s): windows, files; MAE")
+    for name, keep in families.items():
+        drop = [c for c in feats if family(c) is not None and family(c) not in keep]
+        sub = df.drop(columns=drop)
+        if not any(family(c) in keep for c in sub.columns):
+            print(f"{name:36s} (no such channel in the table)")
+            continue
+        rep = evaluate(sub, model=args.model)
+        hs = rep["held_out_seeds"]
+        row = {"n_features": sum(vocab.is_feature_name(c) for c in sub.columns), "mae_um": rep["mae_um"],
+               "by_speed": {str(c["speed_rad_s"]): [c["balanced_accuracy"], c["file_balanced_accuracy"]]
+                            for c in hs["by_condition"]}}
+        out[name] = row
+        speeds = "  ".join(f"{s:>8s} {w:8.3f} {f:6.3f}" for s, (w, f) in row["by_speed"].items())
+        print(f"{name:36s} {speeds}   {row['mae_um']:.2f} µm", flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
