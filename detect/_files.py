@@ -33,6 +33,7 @@ from __future__ import annotations
 import hashlib
 import json
 import zipfile
+import zlib
 from pathlib import Path
 
 from planetvib.errors import ModelError
@@ -138,12 +139,25 @@ def _check_archive(path: Path) -> None:
             if z.getinfo("schema.json").file_size > MAX_SCHEMA_BYTES:
                 raise ModelError(f"{path}: refused, its schema.json is larger than {MAX_SCHEMA_BYTES >> 20} MiB")
             schema = json.loads(z.read("schema.json"))
-    except (KeyError, ValueError, zipfile.BadZipFile) as exc:
-        raise ModelError(f"{path}: not a skops model file (no readable schema.json: {exc})") from None
+    except (KeyError, ValueError, zipfile.BadZipFile, zlib.error, EOFError, NotImplementedError,
+            RuntimeError) as exc:
+        # a damaged deflate stream (zlib.error), an entry's unknown zip version (NotImplementedError), a
+        # cut stream (EOFError), an encryption flag (RuntimeError): found by tests/test_fuzz_deep.py
+        raise ModelError(f"{path}: not a skops model file (no readable schema.json: "
+                         f"{_one_line(exc)})") from None
     bad = sorted(_schema_types(schema, set()) - ALLOWED_TYPES)
     if bad:
-        raise ModelError(f"{path}: refused, it contains types that planetvib does not trust: {', '.join(bad)}; "
+        raise ModelError(f"{path}: refused, it contains types that planetvib does not trust: {_names(bad)}; "
                          "nothing from it was loaded")
+
+
+def _names(names) -> str:
+    """Untrusted type names, one line: a name with a line break or an escape sequence as its ``repr``."""
+    return ", ".join(str(n) if str(n).isprintable() else repr(str(n)) for n in names)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
 
 
 def read_card(path) -> dict:
@@ -185,15 +199,15 @@ def load_bundle(path) -> tuple[dict, dict]:
     try:
         untrusted = set(sio.get_untrusted_types(file=path))
     except Exception as exc:  # a damaged archive: skops' own parser refused it
-        raise ModelError(f"{path}: not a readable skops model file ({type(exc).__name__}: {exc})") from None
+        raise ModelError(f"{path}: not a readable skops model file ({_one_line(exc)})") from None
     bad = sorted(untrusted - ALLOWED_TYPES)
     if bad:
-        raise ModelError(f"{path}: refused, it contains types that planetvib does not trust: {', '.join(bad)}; "
+        raise ModelError(f"{path}: refused, it contains types that planetvib does not trust: {_names(bad)}; "
                          "nothing from it was loaded")
     try:
         bundle = sio.load(path, trusted=sorted(ALLOWED_TYPES))
     except Exception as exc:
-        raise ModelError(f"{path}: cannot be loaded ({type(exc).__name__}: {exc})") from None
+        raise ModelError(f"{path}: cannot be loaded ({_one_line(exc)})") from None
     if not isinstance(bundle, dict) or bundle.get("format") != FORMAT:
         raise ModelError(f"{path}: a skops file, but not a planetvib model")
     if card.get("feature_names") != bundle.get("feature_names") or card.get("classes") != bundle.get("classes"):

@@ -421,8 +421,24 @@ class TrainedModel:
                           "predictions may differ slightly", stacklevel=2)
         # an older card's needs, described as today's are (the file is not changed)
         card = {**card, "sensor_needs": card_sensors(card)}
-        return cls(classifier=bundle["classifier"], regressor=bundle["regressor"], domain=bundle["domain"],
-                   feature_names=bundle["feature_names"], classes=bundle["classes"], card=card)
+        tm = cls(classifier=bundle["classifier"], regressor=bundle["regressor"], domain=bundle["domain"],
+                 feature_names=bundle["feature_names"], classes=bundle["classes"], card=card)
+        tm._check_usable(path)
+        return tm
+
+    def _check_usable(self, path) -> None:
+        """One prediction on a window of NaN (every pipeline imputes): a file whose schema was garbled into
+        other allowed types loads, and would fail only when scoring (found by tests/test_fuzz_deep.py)."""
+        row = pd.DataFrame({n: [np.nan] for n in self.feature_names})
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self.predict(row)
+        except PlanetvibError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - any failure of a loaded model is the file's fault
+            raise ModelError(f"{path}: loads, but cannot predict ({' '.join(f'{type(exc).__name__}: {exc}'.split())}); "
+                             "the file is damaged: train and save the model again") from None
 
 
 def scores_frame(results: list[dict]) -> pd.DataFrame:

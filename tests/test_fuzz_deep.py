@@ -66,15 +66,8 @@ OUTCOME: collections.Counter = collections.Counter()
 #: still fails it), and each has a strict xfail test below that starts failing once it is
 #: fixed: then remove the entry and its xfail mark.
 KNOWN_BUGS = {
-    "model loader: a damaged zip (version field, deflate stream) gives zlib.error/NotImplementedError/..., "
-    "not a ModelError":
-        ("detect/_files.py", "_check_archive", "", (zlib.error, EOFError, NotImplementedError, RuntimeError)),
 }
 #: found by the model properties, checked in _load (not an exception of the wrong type)
-MULTILINE_BUG = ("model loader: the untrusted type names of a refused file are printed as they are, so a name "
-                 "with a line break makes a ModelError of several lines")
-PREDICT_BUG = ("model loader: a garbled schema of allowed types loads, and the model then fails in predict "
-               "with a non-planetvib exception (from_file does not check the loaded estimators)")
 KNOWN_HITS: collections.Counter = collections.Counter()
 
 
@@ -466,13 +459,11 @@ def _load(kind: str, path, model, sentinel_mark):
     if isinstance(out, Exception):
         msg = str(out)
         assert str(path) in msg or str(path).replace(".skops", ".card.json") in msg, msg
-        if "\n" in msg:
-            assert "does not trust: " in msg, f"{kind}: a ModelError of several lines: {msg!r}"
-            KNOWN_HITS[MULTILINE_BUG] += 1
+        assert "\n" not in msg, f"{kind}: a ModelError of several lines: {msg!r}"
         return None
     assert isinstance(out, TrainedModel)
     # a model that loads must score the table, or say why it cannot
-    known = PREDICT_BUG if kind == "model.garbled_schema" else None
+    known = None
     pred = _outcome(kind + ".predict", out.predict, model["df"], known=known)
     if isinstance(pred, pd.DataFrame):
         assert len(pred) == len(model["df"])
@@ -615,18 +606,14 @@ def _damaged_deflate_stream(model) -> bytes:
     return bytes(data)
 
 
-@pytest.mark.xfail(strict=True, raises=zlib.error, reason="known bug: detect/_files.py _check_archive lets "
-                   "zlib.error through (KNOWN_BUGS)")
-def test_known_bug_damaged_schema_deflate_stream(model, tmp_path):
+def test_damaged_schema_deflate_stream(model, tmp_path):
     from planetvib.detect import TrainedModel
     path = _write_model(tmp_path, _damaged_deflate_stream(model), json.dumps(model["card"]).encode())
     with pytest.raises(ModelError, match=r"m\.skops: "):
         TrainedModel.from_file(path)
 
 
-@pytest.mark.xfail(strict=True, raises=NotImplementedError, reason="known bug: detect/_files.py _check_archive "
-                   "lets zipfile's NotImplementedError through (KNOWN_BUGS)")
-def test_known_bug_zip_entry_of_an_unknown_version(model, tmp_path):
+def test_zip_entry_of_an_unknown_version(model, tmp_path):
     from planetvib.detect import TrainedModel
     data = bytearray(model["data"])
     at = data.rfind(b"PK\x01\x02")  # the last central directory entry
@@ -636,9 +623,7 @@ def test_known_bug_zip_entry_of_an_unknown_version(model, tmp_path):
         TrainedModel.from_file(path)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="known bug: detect/_files.py prints untrusted "
-                   "type names as they are (MULTILINE_BUG)")
-def test_known_bug_type_name_with_a_line_break(model, tmp_path):
+def test_type_name_with_a_line_break(model, tmp_path):
     from planetvib.detect import TrainedModel
     schema = json.loads(model["members"]["schema.json"])
     node = _nodes(schema, [])[0]
@@ -663,9 +648,7 @@ def _find_class(node, name):
     return None
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason="known bug: a garbled model of allowed types loads and "
-                   "fails in predict (PREDICT_BUG)")
-def test_known_bug_estimators_list_replaced_by_the_list_type(model, tmp_path):
+def test_estimators_list_replaced_by_the_list_type_is_refused_at_load(model, tmp_path):
     """The domain's IsolationForest's estimators_ (a ListNode) made a TypeNode of builtins.list:
     every type is allowed, the file loads, and predict raises TypeError inside scikit-learn."""
     from planetvib.detect import TrainedModel
@@ -675,14 +658,8 @@ def test_known_bug_estimators_list_replaced_by_the_list_type(model, tmp_path):
                                                    "__loader__": "TypeNode", "__id__": 1}
     members = dict(model["members"], **{"schema.json": json.dumps(schema).encode()})
     path = _write_model(tmp_path, _zip(members), model["card"])
-    try:
-        loaded = TrainedModel.from_file(path)
-    except ModelError:
-        return  # refused at load: fixed
-    try:
-        loaded.predict(model["df"])
-    except PlanetvibError:
-        return  # or a clear error at predict: fixed too
+    with pytest.raises(ModelError, match="loads, but cannot predict"):
+        TrainedModel.from_file(path)
 
 
 def test_zz_summary():
