@@ -14,6 +14,7 @@ unexpected, so that one file never takes a whole table down.
 from __future__ import annotations
 
 import fnmatch
+import json
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -29,9 +30,11 @@ from ._extract import FAMILIES, extract_features
 
 __all__ = ["feature_table", "write_feature_table", "save_features", "FeatureReport", "warm_kernels"]
 
-#: Files per row group of a table written by :func:`write_feature_table`: the parent holds at most
-#: this many files' rows at once (about 0.1 MB a 2 s recording).
-FILES_PER_ROW_GROUP = 64
+#: Rows (windows) per row group of a table written by :func:`write_feature_table`, at least (whole files
+#: go into a group until it has this many): the parent holds one group's rows at once (about 35 MB
+#: of ~1,000 float32 features), and the file's footer, which the writer keeps until it closes, has one
+#: entry per group and column (with 64 one-window files a group it grew by 26 MB per 1,000 files).
+ROWS_PER_ROW_GROUP = 8192
 
 MANIFEST = "manifest.parquet"
 
@@ -436,7 +439,7 @@ def write_feature_table(
     labels=None,
     read_options: Mapping[str, Any] | None = None,
     checkpoint: str | os.PathLike | None = None,
-    files_per_row_group: int = FILES_PER_ROW_GROUP,
+    rows_per_row_group: int = ROWS_PER_ROW_GROUP,
     attrs: Mapping[str, Any] | None = None,
     write_empty: bool = True,
     **options,
@@ -448,7 +451,7 @@ def write_feature_table(
     the parent keeps only what it reports (reasons, warnings, families,
     column names).  At the end the parts are streamed, in input order, into
     one parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row
-    group per ``files_per_row_group`` files, under the union of their
+    group of whole files holding at least ``rows_per_row_group`` rows, under the union of their
     columns (a column a file lacks is null there), written to a temporary
     name and renamed into place.  The parent's memory so holds one row group,
     whatever the number of files.  ``pandas.read_parquet(path)`` gives the
@@ -464,8 +467,8 @@ def write_feature_table(
         The folder of the parts, kept for a resumed run (``planetvib
         features`` keeps it beside its output); default a temporary folder
         beside ``path``, removed once the table is written.
-    files_per_row_group : int
-        >= 1.
+    rows_per_row_group : int
+        >= 1 (:data:`ROWS_PER_ROW_GROUP`).
     attrs : mapping, optional
         Added to the table's ``attrs`` (``planetvib features`` stores the
         extraction options there, for scoring).
@@ -483,8 +486,8 @@ def write_feature_table(
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise ConfigError("path", str(target), "a file in an existing folder", hint=f"create {folder} first")
-    if isinstance(files_per_row_group, bool) or not isinstance(files_per_row_group, int) or files_per_row_group < 1:
-        raise ConfigError("files_per_row_group", files_per_row_group, "an integer >= 1")
+    if isinstance(rows_per_row_group, bool) or not isinstance(rows_per_row_group, int) or rows_per_row_group < 1:
+        raise ConfigError("rows_per_row_group", rows_per_row_group, "an integer >= 1")
     tasks, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
     own = checkpoint is None
     parts = folder / f".{target.name}.parts-{os.getpid()}" if own else Path(os.fspath(checkpoint))
@@ -506,7 +509,7 @@ def write_feature_table(
         if files or write_empty:
             _stream_parts(files, target, feature_cols=_feature_order([metas[i] for i in order]),
                           attrs={**_table_attrs(metas, order, report), **dict(attrs or {})},
-                          per_group=files_per_row_group)
+                          rows_per_group=rows_per_row_group)
     finally:
         if own:
             shutil.rmtree(parts, ignore_errors=True)
@@ -516,7 +519,8 @@ def write_feature_table(
     return report
 
 
-def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], attrs: dict, per_group: int) -> None:
+def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], attrs: dict,
+                  rows_per_group: int) -> None:
     """Concatenate the part files into ``target`` a row group at a time, under the union of their columns."""
     import json
 
@@ -543,8 +547,13 @@ def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], a
     schema = pa.schema([unified.field(n) for n in names], metadata={b"PANDAS_ATTRS": json.dumps(attrs).encode()})
     with atomic_path(target) as tmp:
         with pq.ParquetWriter(tmp, schema) as writer:
-            for k in range(0, len(files), per_group):
-                batch = [_conform(pq.read_table(f), schema) for f in files[k:k + per_group]]
+            batch: list = []
+            for f in files:
+                batch.append(_conform(pq.read_table(f), schema))
+                if sum(len(b) for b in batch) >= rows_per_group:
+                    writer.write_table(pa.concat_tables(batch), row_group_size=sum(len(b) for b in batch))
+                    batch = []
+            if batch:
                 writer.write_table(pa.concat_tables(batch), row_group_size=sum(len(b) for b in batch))
 
 
@@ -661,6 +670,9 @@ def _share(meta: "_Meta", seen: dict) -> "_Meta":
     for name in ("features", "columns"):
         v = tuple(getattr(meta, name))
         setattr(meta, name, seen.setdefault(v, v))
+    if meta.families:
+        key = json.dumps(meta.families, sort_keys=True, default=str)
+        meta.families = seen.setdefault(key, meta.families)
     return meta
 
 

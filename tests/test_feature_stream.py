@@ -33,17 +33,17 @@ def in_memory(mixed_folder):
     return feature_table([mixed_folder], progress=False)
 
 
-@pytest.mark.parametrize("per_group", [1, 2, 64])
+@pytest.mark.parametrize("per_group", [1, 2, 8192])
 def test_the_streamed_table_is_the_in_memory_table(tmp_path, mixed_folder, in_memory, per_group):
     want, want_report = in_memory
     out = tmp_path / "f.parquet"
-    report = write_feature_table([mixed_folder], out, progress=False, files_per_row_group=per_group)
+    report = write_feature_table([mixed_folder], out, progress=False, rows_per_row_group=per_group)
     got = pd.read_parquet(out)
     assert "ring2.tan0.rms" in got.columns and got["ring2.tan0.rms"].isna().any() and got["ring2.tan0.rms"].notna().any()
     pd.testing.assert_frame_equal(got, want)
     assert got.attrs == want.attrs
     assert report.summary() == want_report.summary() and report.n_ok == 5 and len(report.skipped) == 1
-    assert pq.ParquetFile(out).metadata.num_row_groups == math.ceil(5 / per_group)
+    assert pq.ParquetFile(out).metadata.num_row_groups == math.ceil(5 / per_group)      # one window a file
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.parquet"]       # no parts, no temporary left
 
 
@@ -65,8 +65,8 @@ def test_nothing_readable_gives_an_empty_table(tmp_path):
 
 @pytest.mark.parametrize("value", [0, 1.5, True])
 def test_bad_row_group_size_is_one_clear_error(tmp_path, mixed_folder, value):
-    with pytest.raises(ConfigError, match="files_per_row_group"):
-        write_feature_table([mixed_folder], tmp_path / "f.parquet", progress=False, files_per_row_group=value)
+    with pytest.raises(ConfigError, match="rows_per_row_group"):
+        write_feature_table([mixed_folder], tmp_path / "f.parquet", progress=False, rows_per_row_group=value)
 
 
 def test_a_missing_folder_is_one_clear_error(tmp_path, mixed_folder):
