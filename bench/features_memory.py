@@ -32,6 +32,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _machine import cpu_name  # bench/_machine.py (bench/ is the script's folder, first on sys.path)
+
 CHILD = r"""
 import resource, sys, time
 from planetvib.features import feature_table, save_features, write_feature_table
@@ -44,16 +46,6 @@ else:
     rep = write_feature_table([folder], out, progress=False)
 print(rep.n_windows, time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 """
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
 
 
 def main(argv=None) -> int:

@@ -51,6 +51,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _machine import cpu_name  # bench/_machine.py (bench/ is the script's folder, first on sys.path)
+
 import numpy as np
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -102,16 +104,6 @@ def write_imu(path, n, rate):
                 "linear_acceleration": {"x": float(acc[i, 0]), "y": float(acc[i, 1]), "z": float(acc[i, 2])},
                 "linear_acceleration_covariance": [0.0] * 9})
         w.finish()
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def simulate_like(dur, fs, n_channels=3, encoders=True):

@@ -30,6 +30,7 @@ this file and ``test_hardening.py`` together.  Every input tried is counted in
 from __future__ import annotations
 
 import collections
+import importlib.util
 import io
 import json
 import os
@@ -40,6 +41,7 @@ import traceback
 import warnings
 import zipfile
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -140,32 +142,10 @@ def _outcome(kind: str, fn, *args, expect=PlanetvibError, known=None, **kwargs):
 # --- mutations (as in test_hardening.py: a small plan hypothesis can report) -------------------
 
 
-_OPS = st.one_of(
-    st.tuples(st.just("truncate"), st.floats(0.0, 1.0, exclude_max=True)),
-    st.tuples(st.just("flip"), st.lists(st.tuples(st.floats(0.0, 1.0, exclude_max=True), st.integers(1, 255)),
-                                        min_size=1, max_size=8)),
-    st.tuples(st.just("insert"), st.floats(0.0, 1.0), st.binary(min_size=1, max_size=64)),
-    st.tuples(st.just("delete"), st.floats(0.0, 1.0, exclude_max=True), st.integers(1, 64)),
-)
-MUTATIONS = st.lists(_OPS, min_size=1, max_size=3)
-
-
-def _mutate(data: bytes, plan) -> bytes:
-    b = bytearray(data)
-    for op, *args in plan:
-        n = len(b)
-        if op == "truncate":
-            b = b[: int(args[0] * n)]
-        elif op == "flip" and n:
-            for where, mask in args[0]:
-                b[int(where * n)] ^= mask
-        elif op == "insert":
-            i = int(args[0] * n)
-            b[i:i] = args[1]
-        elif op == "delete" and n:
-            i = int(args[0] * n)
-            del b[i: i + args[1]]
-    return bytes(b)
+_mspec = importlib.util.spec_from_file_location("mutations", Path(__file__).with_name("mutations.py"))
+mutations = importlib.util.module_from_spec(_mspec)
+_mspec.loader.exec_module(mutations)
+MUTATIONS, _mutate = mutations.MUTATIONS, mutations._mutate
 
 
 # --- readers ---------------------------------------------------------------------------------
