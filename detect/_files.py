@@ -151,6 +151,60 @@ def _check_archive(path: Path) -> None:
                          "nothing from it was loaded")
 
 
+def _bad_tree(obj, seen=None) -> str | None:
+    """What is wrong with a tree of ``obj`` (a node index or feature out of range), or None.
+
+    scikit-learn's compiled tree code follows the node arrays it is given
+    without checking them: a file whose arrays were garbled (and its card's
+    checksum recomputed) can make a prediction read outside them and crash the
+    process (found by ``tests/test_fuzz_deep.py``).  Every
+    :class:`sklearn.tree._tree.Tree` (decision trees, forests, the isolation
+    forest) and every histogram-gradient-boosting ``TreePredictor`` reachable
+    from ``obj`` is checked: children are -1 or a node of the tree, features
+    lie in ``[0, n_features)`` at split nodes.
+    """
+    import numpy as np
+
+    seen = set() if seen is None else seen
+    if id(obj) in seen or obj is None or isinstance(obj, (str, bytes, int, float, bool, np.ndarray)):
+        return None
+    seen.add(id(obj))
+    kind = type(obj).__name__
+    if kind == "Tree" and hasattr(obj, "children_left"):
+        n = int(obj.node_count)
+        left, right, feat = (np.asarray(a) for a in (obj.children_left, obj.children_right, obj.feature))
+        split = left != -1
+        if (len(left) != n or len(right) != n or len(feat) != n or np.any((left < -1) | (left >= n))
+                or np.any((right < -1) | (right >= n)) or np.any(split != (right != -1))
+                or np.any((feat[split] < 0) | (feat[split] >= int(obj.n_features)))):
+            return "a decision tree's node arrays point outside the tree"
+        return None
+    if kind == "TreePredictor" and hasattr(obj, "nodes"):
+        nodes = obj.nodes
+        n = len(nodes)
+        inner = ~nodes["is_leaf"].astype(bool)
+        for side in ("left", "right"):
+            idx = nodes[side][inner]
+            if np.any((idx < 0) | (idx >= n)):
+                return "a gradient-boosting tree's node arrays point outside the tree"
+        if np.any(nodes["feature_idx"][inner] < 0):
+            return "a gradient-boosting tree names a negative feature"
+        return None
+    if isinstance(obj, dict):
+        children = list(obj.values())
+    elif isinstance(obj, (list, tuple)):
+        children = list(obj)
+    elif hasattr(obj, "__dict__") and type(obj).__module__.startswith(("sklearn", "planetvib")):
+        children = list(vars(obj).values())
+    else:
+        return None
+    for c in children:
+        bad = _bad_tree(c, seen)
+        if bad:
+            return bad
+    return None
+
+
 def _names(names) -> str:
     """Untrusted type names, one line: a name with a line break or an escape sequence as its ``repr``."""
     return ", ".join(str(n) if str(n).isprintable() else repr(str(n)) for n in names)
@@ -210,6 +264,9 @@ def load_bundle(path) -> tuple[dict, dict]:
         raise ModelError(f"{path}: cannot be loaded ({_one_line(exc)})") from None
     if not isinstance(bundle, dict) or bundle.get("format") != FORMAT:
         raise ModelError(f"{path}: a skops file, but not a planetvib model")
+    bad_tree = _bad_tree(bundle)
+    if bad_tree:
+        raise ModelError(f"{path}: refused, {bad_tree}; the file is damaged: train and save the model again")
     if card.get("feature_names") != bundle.get("feature_names") or card.get("classes") != bundle.get("classes"):
         raise ModelError(f"{path}: its card {card_path(path).name} does not match the model "
                          "(feature names or classes differ)")

@@ -654,3 +654,20 @@ def test_zz_summary():
     if not TRIED:
         pytest.skip("run with the properties above (this test alone tried nothing)")
     assert sum(TRIED.values()) >= EXAMPLES
+
+
+def test_a_tree_whose_nodes_point_outside_it_is_refused():
+    """The deep run's segfault: an isolation forest's tree with a garbled child index crashed the process
+    in predict; load_bundle checks every tree's arrays first (detect/_files.py, _bad_tree)."""
+    from sklearn.ensemble import HistGradientBoostingClassifier, IsolationForest
+
+    from planetvib.detect._files import _bad_tree
+    X = np.random.default_rng(0).random((60, 3))
+    forest = IsolationForest(n_estimators=3, random_state=0).fit(X)
+    hgb = HistGradientBoostingClassifier(max_iter=3).fit(X, (X[:, 0] > 0.5).astype(int))
+    assert _bad_tree({"domain": forest, "classifier": [hgb]}) is None
+    forest.estimators_[1].tree_.children_left[0] = 10 ** 6
+    assert "decision tree" in _bad_tree({"domain": forest})
+    nodes = hgb._predictors[0][0].nodes
+    nodes["left"][~nodes["is_leaf"].astype(bool)] = len(nodes) + 7          # unsigned: past the end
+    assert "gradient-boosting" in _bad_tree([hgb])
