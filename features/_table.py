@@ -35,6 +35,9 @@ __all__ = ["feature_table", "write_feature_table", "save_features", "FeatureRepo
 #: of ~1,000 float32 features), and the file's footer, which the writer keeps until it closes, has one
 #: entry per group and column (with 64 one-window files a group it grew by 26 MB per 1,000 files).
 ROWS_PER_ROW_GROUP = 8192
+#: Part tables read before they are combined into one chunk per column (a one-window part's ~1,000 column
+#: arrays cost about half a megabyte of buffers and metadata).
+PARTS_PER_COMBINE = 32
 
 MANIFEST = "manifest.parquet"
 
@@ -547,14 +550,19 @@ def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], a
     schema = pa.schema([unified.field(n) for n in names], metadata={b"PANDAS_ATTRS": json.dumps(attrs).encode()})
     with atomic_path(target) as tmp:
         with pq.ParquetWriter(tmp, schema) as writer:
-            batch: list = []
+            group, pending = None, []
             for f in files:
-                batch.append(_conform(pq.read_table(f), schema))
-                if sum(len(b) for b in batch) >= rows_per_group:
-                    writer.write_table(pa.concat_tables(batch), row_group_size=sum(len(b) for b in batch))
-                    batch = []
-            if batch:
-                writer.write_table(pa.concat_tables(batch), row_group_size=sum(len(b) for b in batch))
+                pending.append(_conform(pq.read_table(f), schema))
+                if len(pending) >= PARTS_PER_COMBINE:
+                    # many one-window tables cost far more than their values: one chunk per column instead
+                    group, pending = pa.concat_tables(([group] if group else []) + pending).combine_chunks(), []
+                if (len(group) if group else 0) + sum(len(t) for t in pending) >= rows_per_group:
+                    group, pending = pa.concat_tables(([group] if group else []) + pending), []
+                    writer.write_table(group, row_group_size=len(group))
+                    group = None
+            if group is not None or pending:
+                group = pa.concat_tables(([group] if group else []) + pending)
+                writer.write_table(group, row_group_size=len(group))
 
 
 def _conform(table, schema):
