@@ -435,7 +435,7 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
     if not kinematics.carrier_hz < 0.5 * fs:
         raise ConfigError("carrier_hz", kinematics.carrier_hz, f"a carrier frequency below the recording's Nyquist "
                           f"frequency, {0.5 * fs:g} Hz", "a carrier revolution shorter than two samples cannot be "
-                          "order-tracked: check the kinematics (the speed, the preset or --carrier-hz)")
+                          "order-tracked: check the kinematics (speed_rad_s, the preset or carrier_hz)")
     smoothing = int(tacho_smoothing)
     if smoothing > 1 and (smoothing < 5 or smoothing % 2 == 0):
         raise ConfigError("tacho_smoothing", tacho_smoothing, "an odd number of pulses >= 5, or 0 for none")
