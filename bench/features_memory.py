@@ -17,6 +17,11 @@ time, the rows written, and the peak's growth per 1,000 files between the
 smallest and the largest ``N``.  What a user would use instead is the
 in-memory table, measured in the same run.
 
+Measured (2026-12-18, AMD EPYC, shared machine, ``--files 500,5000 --duration 0.5``): peak RSS
+374.8 / 1,029.9 MiB (table) against 356.0 / 420.2 MiB (stream), growing 145.6 against 14.3 MiB per
+1,000 files; what still grows with the streamed table is the parent's bookkeeping (each file's path
+and manifest labels, its report entry), about 14 KB a file.
+
 Run::
 
     python bench/features_memory.py [--files 500,5000] [--duration 1.0]
