@@ -186,17 +186,23 @@ def _wide_table(seed: int, *, n_other=289, runs=3, windows=6, prefix="run") -> p
     """300 features: the 11 time-domain statistics of ring2.tan0 and ``n_other`` others of ring2.ax, the first
     three of which separate the two classes."""
     rng = np.random.default_rng(seed)
+
+    def features(ci):
+        time_domain = {f"{CH}.{t}": v for t, v in zip(TIME, rng.normal(10.0, 1.0, len(TIME)))}
+        other = rng.normal(0.0, 1.0, n_other)
+        other[:3] += 3.0 * ci
+        return {**time_domain, **{f"ring2.ax.f{i:03d}": v for i, v in enumerate(other)}}
+    return _two_class_table(features, runs=runs, windows=windows, prefix=prefix)
+
+
+def _two_class_table(features, *, runs, windows, prefix) -> pd.DataFrame:
+    """``runs`` runs of ``windows`` windows per class (none, severe); ``features(class index)`` a window's columns."""
     rows = []
     for ci, cls in enumerate(("none", "severe")):
         for k in range(runs):
             for w in range(windows):
-                row = {"file": f"/rec/{prefix}-{cls}-{k}.mcap", "window": w, "scenario_hash": f"{prefix}{cls}{k}",
-                       "severity": cls}
-                row.update({f"{CH}.{t}": v for t, v in zip(TIME, rng.normal(10.0, 1.0, len(TIME)))})
-                other = rng.normal(0.0, 1.0, n_other)
-                other[:3] += 3.0 * ci
-                row.update({f"ring2.ax.f{i:03d}": v for i, v in enumerate(other)})
-                rows.append(row)
+                rows.append({"file": f"/rec/{prefix}-{cls}-{k}.mcap", "window": w,
+                             "scenario_hash": f"{prefix}{cls}{k}", "severity": cls, **features(ci)})
     return pd.DataFrame(rows)
 
 
@@ -247,18 +253,13 @@ def _leaning_table(seed: int, *, runs=3, windows=6, prefix="run") -> pd.DataFram
     lines = ["mesh1", "mesh1.sb-1c", "mesh1.sb+1c"]
     lines += [n for n in ["mesh2", "mesh3", "mesh1.sb+1p-1c"] + sidebands if n not in lines]
     assert len(lines) == 40
-    rows = []
-    for ci, cls in enumerate(("none", "severe")):
-        for k in range(runs):
-            for w in range(windows):
-                row = {"file": f"/rec/{prefix}-{cls}-{k}.mcap", "window": w, "scenario_hash": f"{prefix}{cls}{k}",
-                       "severity": cls}
-                v = rng.normal(5.0, 0.3, len(lines))
-                v[:3] += 4.0 * ci
-                row.update({f"a1.{n}": x for n, x in zip(lines, v)})
-                row.update({f"a2.f{i:03d}": x for i, x in enumerate(rng.normal(0.0, 1.0, 60))})
-                rows.append(row)
-    return pd.DataFrame(rows)
+
+    def features(ci):
+        v = rng.normal(5.0, 0.3, len(lines))
+        v[:3] += 4.0 * ci
+        return {**{f"a1.{n}": x for n, x in zip(lines, v)},
+                **{f"a2.f{i:03d}": x for i, x in enumerate(rng.normal(0.0, 1.0, 60))}}
+    return _two_class_table(features, runs=runs, windows=windows, prefix=prefix)
 
 
 def test_a_file_out_in_the_family_the_model_leans_on_is_out_of_domain_and_the_reason_names_it():
