@@ -29,7 +29,8 @@ class TaskFailure:
     expected: bool  # a PlanetvibError (bad input) rather than a bug
 
 
-def _guarded(fn: Callable, task: Any):
+def guarded(fn: Callable, task: Any):
+    """``(task, fn(task))``, or ``(task, TaskFailure)`` when it raised: one task as every executor runs it."""
     try:
         return task, fn(task)
     except PlanetvibError as exc:
@@ -100,7 +101,7 @@ def run_tasks(fn: Callable, tasks: Iterable, *, jobs: int = 1, scheduler: str | 
     try:
         if jobs == 1 and scheduler is None:
             for t in tasks:
-                out = _guarded(fn, t)
+                out = guarded(fn, t)
                 if bar is not None:
                     bar.update(1)
                 yield out
@@ -108,7 +109,7 @@ def run_tasks(fn: Callable, tasks: Iterable, *, jobs: int = 1, scheduler: str | 
         import joblib
         with backend(jobs, scheduler) as kw:
             par = joblib.Parallel(return_as="generator_unordered", **kw)
-            for out in par(joblib.delayed(_guarded)(fn, t) for t in tasks):
+            for out in par(joblib.delayed(guarded)(fn, t) for t in tasks):
                 if bar is not None:
                     bar.update(1)
                 yield out

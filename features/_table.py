@@ -14,8 +14,10 @@ unexpected, so that one file never takes a whole table down.
 from __future__ import annotations
 
 import fnmatch
+import itertools
 import json
 import os
+import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +40,9 @@ ROWS_PER_ROW_GROUP = 8192
 #: Part tables read before they are combined into one chunk per column (a one-window part's ~1,000 column
 #: arrays cost about half a megabyte of buffers and metadata).
 PARTS_PER_COMBINE = 32
+#: A feature run of at least this many files to compute says first about how long it will take (with a progress
+#: bar), from the time of its first file.
+ESTIMATE_FROM_FILES = 10
 
 MANIFEST = "manifest.parquet"
 
@@ -658,8 +663,15 @@ def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, che
             report.n_resumed += 1
         else:
             work.append((i, f, lab, options, read_options))
-    for task, res in run_tasks(_one, work, jobs=jobs, scheduler=scheduler, progress=progress,
-                               desc="features", unit="file"):
+    first = []
+    if progress and len(work) >= ESTIMATE_FROM_FILES:
+        # the first file in this process, timed: how long the rest will take, said before they start
+        t0 = time.perf_counter()
+        first = [_guarded_one(work[0])]
+        _say_estimate(len(work), time.perf_counter() - t0, workers=None if scheduler else jobs)
+        work = work[1:]
+    results = run_tasks(_one, work, jobs=jobs, scheduler=scheduler, progress=progress, desc="features", unit="file")
+    for task, res in itertools.chain(first, results):
         i = task[0]
         if isinstance(res, TaskFailure):
             # not a PlanetvibError: a bug, reported with its type rather than lost
@@ -670,6 +682,26 @@ def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, che
         if res[0] is not None:
             keep(i, res[0])
     return metas
+
+
+def _guarded_one(task):
+    """``_one(task)`` as the executor runs it: ``(task, result or TaskFailure)``."""
+    from planetvib._executor import guarded
+    return guarded(_one, task)
+
+
+def _say_estimate(n: int, first_s: float, *, workers: int | None) -> None:
+    """One line on stderr: the files to read and about how long, from the first file's time."""
+    import sys
+
+    if workers is None:
+        print(f"features: {n} files to read, about {first_s:.1f} s each (the first one); the cluster's share "
+              "depends on its workers", file=sys.stderr)
+        return
+    total = first_s * (n - 1) / workers
+    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
+    print(f"features: {n} files to read, about {when} more with {workers} worker{'s' if workers > 1 else ''} "
+          f"(the first took {first_s:.1f} s)", file=sys.stderr)
 
 
 def _share(meta: "_Meta", seen: dict) -> "_Meta":

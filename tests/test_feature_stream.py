@@ -72,3 +72,13 @@ def test_bad_row_group_size_is_one_clear_error(tmp_path, mixed_folder, value):
 def test_a_missing_folder_is_one_clear_error(tmp_path, mixed_folder):
     with pytest.raises(ConfigError, match="existing folder"):
         write_feature_table([mixed_folder], tmp_path / "no" / "f.parquet", progress=False)
+
+
+def test_a_long_run_says_first_about_how_long_it_takes(tmp_path, mixed_folder, capsys):
+    import os
+    for i in range(10):
+        os.symlink(mixed_folder / "r0.mcap", tmp_path / f"c{i}.mcap")
+    report = write_feature_table([tmp_path], tmp_path / "f.parquet", progress=True)
+    err = capsys.readouterr().err
+    assert report.n_ok == 10
+    assert "features: 10 files to read, about " in err and "(the first took " in err
