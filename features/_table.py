@@ -420,7 +420,7 @@ def feature_table(
     tasks, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
     frames: dict[int, pd.DataFrame] = {}
     metas = _run(tasks, report, jobs=jobs, scheduler=scheduler, progress=progress, read_options=read_options,
-                 options=options, checkpoint=checkpoint, keep=frames.__setitem__)
+                 options=options, checkpoint=checkpoint, keep=lambda i, df, key: frames.__setitem__(i, df))
     order = _collect(tasks, metas, report)
     feature_cols = _feature_order([metas[i] for i in order])
     if order:
@@ -502,13 +502,11 @@ def write_feature_table(
     parts.mkdir(exist_ok=True)
     unkeyed: dict[int, str] = {}                       # a file that could not be stat'ed has no checkpoint key
 
-    def keep(i, df):
-        if metas_key[i] is None:
-            name = f"unkeyed-{i}"
-            _save_part(parts, name, df, [])
-            unkeyed[i] = name
+    def keep(i, df, key):
+        if key is None:                                # _run saved the keyed ones as its checkpoint
+            unkeyed[i] = f"unkeyed-{i}"
+            _save_part(parts, unkeyed[i], df, [])
 
-    metas_key = [_task_key(f, lab, options, dict(read_options or {})) for f, lab in tasks]
     try:
         metas = _run(tasks, report, jobs=jobs, scheduler=scheduler, progress=progress, read_options=read_options,
                      options=options, checkpoint=parts, keep=keep)
@@ -644,7 +642,8 @@ class _Meta:
 
 
 def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, checkpoint, keep) -> list:
-    """Compute (or resume) every task; each file's rows go to ``keep(index, df)``; returns a :class:`_Meta` each."""
+    """Compute (or resume) every task; each file's rows go to ``keep(index, df, key)`` (``key`` its checkpoint
+    part's name, None when the file has none); returns a :class:`_Meta` each."""
     from planetvib._executor import TaskFailure, run_tasks
 
     if jobs > 1 or scheduler is not None:
@@ -659,7 +658,7 @@ def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, che
         done = _load_part(parts, keys[i]) if keys[i] is not None else None
         if done is not None:
             metas[i] = _share(_Meta.of(*done, key=keys[i]), seen)
-            keep(i, done[0])
+            keep(i, done[0], keys[i])
             report.n_resumed += 1
         else:
             work.append((i, f, lab, options, read_options))
@@ -680,7 +679,7 @@ def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, che
             _save_part(parts, keys[i], res[0], res[2])
         metas[i] = _share(_Meta.of(*res, key=keys[i]), seen)
         if res[0] is not None:
-            keep(i, res[0])
+            keep(i, res[0], keys[i])
     return metas
 
 
