@@ -35,10 +35,9 @@ import numpy as np
 
 
 def spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided amplitude spectrum (peak amplitude of a sinusoid), Hann window."""
-    w = np.hanning(len(x))
-    a = np.abs(np.fft.rfft((x - x.mean()) * w)) * 2.0 / w.sum()
-    return np.fft.rfftfreq(len(x), 1.0 / fs), a
+    """One-sided amplitude spectrum (a sinusoid reads its peak amplitude), Hann window: the package's own."""
+    from planetvib._signal import amplitude_spectrum
+    return amplitude_spectrum(x, sample_rate=fs)
 
 
 def line(f: np.ndarray, a: np.ndarray, f0: float, half: float) -> float:

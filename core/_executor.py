@@ -116,3 +116,18 @@ def run_tasks(fn: Callable, tasks: Iterable, *, jobs: int = 1, scheduler: str | 
     finally:
         if bar is not None:
             bar.close()
+
+
+def say_estimate(head: str, n_tasks: int, seconds_each: float, *, workers: int | None, basis: str) -> None:
+    """One line on stderr before a long parallel job: ``head``, then about how long ``n_tasks`` tasks of
+    ``seconds_each`` take on ``workers`` local workers (None: a cluster, whose share this cannot know),
+    and ``basis``, what the time per task was measured on."""
+    import sys
+
+    if workers is None:
+        print(f"{head}, about {seconds_each:.1f} s each in one worker ({basis}); the cluster's share depends on its "
+              "workers", file=sys.stderr)
+        return
+    total = seconds_each * n_tasks / workers
+    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
+    print(f"{head}, about {when} with {workers} worker{'s' if workers > 1 else ''} ({basis})", file=sys.stderr)

@@ -541,10 +541,11 @@ def generate_dataset(folder, spec: DatasetSpec | None = None, *, jobs: int = 1, 
             todo.append(r)
     already = len(runs) - len(todo)
     write_manifest(folder, list(rows.values()))
-    if todo and (jobs > 1 or scheduler):
-        _warm_numba_cache(spec)
     if progress and len(todo) >= ESTIMATE_FROM_RUNS:
+        # its trial runs warm the cache too
         _say_estimate(spec, len(todo), already, workers=None if scheduler else jobs)
+    elif todo and (jobs > 1 or scheduler):
+        _warm_numba_cache(spec)
     failed = []
     generated = 0
     last = time.monotonic()
@@ -599,17 +600,11 @@ def estimate_run_s(spec: DatasetSpec) -> float:
 
 def _say_estimate(spec: DatasetSpec, n_todo: int, n_done: int, *, workers: int | None) -> None:
     """One line on stderr before a long generation: the runs to make and about how long they take."""
-    import sys
+    from planetvib._executor import say_estimate
 
     per = estimate_run_s(spec)
-    if workers is None:
-        print(f"generate: {n_todo} runs to make ({n_done} already done), about {per:.1f} s each in one worker; "
-              "the cluster's share depends on its workers", file=sys.stderr)
-        return
-    total = per * n_todo / workers
-    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
-    print(f"generate: {n_todo} runs to make ({n_done} already done), about {when} with {workers} worker"
-          f"{'s' if workers > 1 else ''} ({per:.1f} s a run, from 4 short trial runs)", file=sys.stderr)
+    say_estimate(f"generate: {n_todo} runs to make ({n_done} already done)", n_todo, per, workers=workers,
+                 basis=f"{per:.1f} s a run, from 4 short trial runs")
 
 
 def _warm_numba_cache(spec: DatasetSpec) -> None:

@@ -186,6 +186,21 @@ _SHAPE = frozenset({"skewness", "kurtosis", "crest", "shape", "impulse", "cleara
 _MESH = re.compile(r"^mesh\d+(\.|$)")
 
 
+def accel_family(name: str) -> str:
+    """The family of ``features/FEATURES.md`` an accelerometer feature belongs to: ``time``, ``bands``,
+    ``spectral``, ``envelope``, ``mesh``, ``tsa`` (the names of ``planetvib.features.FAMILIES``) or ``other``.
+
+    Examples
+    --------
+    >>> accel_family("ring2.tan0.rms"), accel_family("ring2.tan0.mesh1.sb-1p"), accel_family("a1.fm4")
+    ('time', 'mesh', 'tsa')
+    """
+    suffix = name[len(accel_channel(name)) + 1:]
+    return ("time" if suffix in _TIME else "bands" if suffix.startswith("band_") else
+            "spectral" if suffix in _SPECTRAL else "envelope" if suffix.startswith("env.") else
+            "mesh" if _MESH.match(suffix) else "tsa" if suffix in _TSA else "other")
+
+
 def feature_family(name: str) -> str | None:
     """The family a feature counts in for the family rule (module docstring); None for ``input.speed_rad_s``.
 
@@ -210,9 +225,7 @@ def feature_family(name: str) -> str | None:
         return f"enc.{names[0]} ias (amplitude)" if name.startswith("enc.") else f"te.{'-'.join(names)} te (amplitude)"
     ch = accel_channel(name)
     suffix = name[len(ch) + 1:]
-    fam = ("time" if suffix in _TIME else "bands" if suffix.startswith("band_") else
-           "spectral" if suffix in _SPECTRAL else "envelope" if suffix.startswith("env.") else
-           "mesh" if _MESH.match(suffix) else "tsa" if suffix in _TSA else "other")
+    fam = accel_family(name)
     unit = ("frequency" if suffix.endswith("_hz") else
             "shape" if suffix in _SHAPE or suffix.endswith(".ser") else "amplitude")
     return f"{ch} {fam} ({unit})"

@@ -339,25 +339,6 @@ def accepted_units() -> tuple[str, ...]:
     return tuple(ACCELERATION_UNITS)
 
 
-@functools.lru_cache(maxsize=1)
-def _kinematic_heads() -> frozenset[str]:
-    """The first words of the features that need kinematics (``features.KINEMATIC_FAMILIES``)."""
-    try:
-        from planetvib.features import KINEMATIC_FAMILIES, feature_names
-        kin = feature_names(channels=["x"], n_planet_sets=2, families=KINEMATIC_FAMILIES)
-        other = feature_names(channels=["x"], n_planet_sets=2,
-                              families=[f for f in _all_families() if f not in KINEMATIC_FAMILIES])
-    except Exception:        # a convenience of the message: never let it break scoring
-        return frozenset()
-    heads = {n.split(".")[1] for n in kin if n.startswith("x.")}
-    return frozenset(heads - {n.split(".")[1] for n in other if n.startswith("x.")})
-
-
-def _all_families():
-    from planetvib.features import FAMILIES
-    return FAMILIES
-
-
 def is_kinematic(name: str) -> bool:
     """Whether an accelerometer feature needs the kinematics (an order-domain line or a TSA indicator).
 
@@ -366,9 +347,10 @@ def is_kinematic(name: str) -> bool:
     >>> is_kinematic("ring2.tan0.mesh1.sb-1p"), is_kinematic("ring2.tan0.rms")
     (True, False)
     """
-    ch = accel_channel(name)
-    head = name[len(ch) + 1:].split(".", 1)[0]
-    return head in _kinematic_heads()
+    from planetvib.features import KINEMATIC_FAMILIES
+
+    from ._domain import accel_family       # _domain imports this module: here, not at the top
+    return accel_family(name) in KINEMATIC_FAMILIES
 
 
 def _some(n: int, one: str, many: str) -> str:

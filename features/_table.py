@@ -140,23 +140,25 @@ def _task_key(file: str, labels: dict, options: Mapping, read_options: Mapping) 
 
 def _save_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
     """One file's rows into the checkpoint folder (atomically; a failure only costs the resume)."""
-    from planetvib._io import atomic_path
-
-    import json
-
-    import pyarrow as pa
     import pyarrow.parquet as pq
+
+    from planetvib._io import atomic_path
 
     # the attrs go into the file's metadata by hand: pandas deep-copies a frame's attrs on every column
     # access, which made writing a part with its ~1,000 feature names cost seconds
     attrs = {**df.attrs, "warnings": list(ws)}
-    table = _arrow_table(df).replace_schema_metadata({b"PANDAS_ATTRS": json.dumps(attrs).encode()})
+    table = _arrow_table(df).replace_schema_metadata(_attrs_metadata(attrs))
     try:
         folder.mkdir(exist_ok=True)
         with atomic_path(folder / f"{key}.parquet") as tmp:
             pq.write_table(table, tmp)
     except OSError as exc:
         warnings.warn(f"checkpoint {folder}: {exc}; an interrupted run would start over", stacklevel=3)
+
+
+def _attrs_metadata(attrs: dict) -> dict:
+    """A frame's ``attrs`` as parquet schema metadata, under the key ``pandas.read_parquet`` restores them from."""
+    return {b"PANDAS_ATTRS": json.dumps(attrs).encode()}
 
 
 def _arrow_table(df: pd.DataFrame):
@@ -528,8 +530,6 @@ def write_feature_table(
 def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], attrs: dict,
                   rows_per_group: int) -> None:
     """Concatenate the part files into ``target`` a row group at a time, under the union of their columns."""
-    import json
-
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -550,7 +550,7 @@ def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], a
         unified = sch if unified is None else pa.unify_schemas([unified, sch], promote_options="permissive")
         last = sch
     names = [n for n in unified.names if n not in set(feature_cols)] + [n for n in feature_cols if n in unified.names]
-    schema = pa.schema([unified.field(n) for n in names], metadata={b"PANDAS_ATTRS": json.dumps(attrs).encode()})
+    schema = pa.schema([unified.field(n) for n in names], metadata=_attrs_metadata(attrs))
     with atomic_path(target) as tmp:
         with pq.ParquetWriter(tmp, schema) as writer:
             group, pending = None, []
@@ -644,7 +644,7 @@ class _Meta:
 def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, checkpoint, keep) -> list:
     """Compute (or resume) every task; each file's rows go to ``keep(index, df, key)`` (``key`` its checkpoint
     part's name, None when the file has none); returns a :class:`_Meta` each."""
-    from planetvib._executor import TaskFailure, run_tasks
+    from planetvib._executor import TaskFailure, run_tasks, say_estimate
 
     if jobs > 1 or scheduler is not None:
         warm_kernels()  # compile once here; the workers load the kernels from numba's cache
@@ -667,7 +667,9 @@ def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, che
         # the first file in this process, timed: how long the rest will take, said before they start
         t0 = time.perf_counter()
         first = [_guarded_one(work[0])]
-        _say_estimate(len(work), time.perf_counter() - t0, workers=None if scheduler else jobs)
+        first_s = time.perf_counter() - t0
+        say_estimate(f"features: {len(work)} files to read", len(work) - 1, first_s,
+                     workers=None if scheduler else jobs, basis=f"the first took {first_s:.1f} s")
         work = work[1:]
     results = run_tasks(_one, work, jobs=jobs, scheduler=scheduler, progress=progress, desc="features", unit="file")
     for task, res in itertools.chain(first, results):
@@ -687,20 +689,6 @@ def _guarded_one(task):
     """``_one(task)`` as the executor runs it: ``(task, result or TaskFailure)``."""
     from planetvib._executor import guarded
     return guarded(_one, task)
-
-
-def _say_estimate(n: int, first_s: float, *, workers: int | None) -> None:
-    """One line on stderr: the files to read and about how long, from the first file's time."""
-    import sys
-
-    if workers is None:
-        print(f"features: {n} files to read, about {first_s:.1f} s each (the first one); the cluster's share "
-              "depends on its workers", file=sys.stderr)
-        return
-    total = first_s * (n - 1) / workers
-    when = f"{total / 60:.0f} min" if total >= 90 else f"{total:.0f} s"
-    print(f"features: {n} files to read, about {when} more with {workers} worker{'s' if workers > 1 else ''} "
-          f"(the first took {first_s:.1f} s)", file=sys.stderr)
 
 
 def _share(meta: "_Meta", seen: dict) -> "_Meta":

@@ -64,7 +64,6 @@ import math
 
 import numpy as np
 
-from planetvib import vocab
 from planetvib.errors import ConfigError
 
 __all__ = ["WINDOW_HALF_WIDTH_SECTORS", "rim_radius", "ring_meshes", "window", "effective_mass",
@@ -206,8 +205,3 @@ def transfer_path_channels(system, member: int, *, mesh_force: np.ndarray, t: np
             out[:, 2 * k] += w * (fx * tan[k, 0] + fy * tan[k, 1])
             out[:, 2 * k + 1] += w * (fx * rad[k, 0] + fy * rad[k, 1])
     return out
-
-
-def channel_names(system, member: int, angles_deg) -> list[str]:
-    """``<member>.tan<deg>``, ``<member>.rad<deg>`` per angle (:func:`planetvib.vocab.accelerometer_channels`)."""
-    return vocab.accelerometer_channels(system.bodies[member].name, angles_deg)

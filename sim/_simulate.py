@@ -23,12 +23,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planetvib import vocab
 from planetvib._version import __version__
 from planetvib.errors import ConfigError
 from planetvib.labels import severity
 from planetvib.sim import _kernels
 from planetvib.sim._kernels import Packed, Recorder
-from planetvib.sim._accelerometer import channel_names, rigid_channels, rim_radius, transfer_path_channels
+from planetvib.sim._accelerometer import rigid_channels, rim_radius, transfer_path_channels
 from planetvib.sim._encoder import MIN_TICKS_PER_EDGE, EncoderSpec, encoder_tracks, resolve_encoder_members
 from planetvib.sim._modal import linearised_stiffness, static_equilibrium
 from planetvib.sim._patterns import pattern_labels
@@ -483,7 +484,7 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     if scenario.accelerometers_deg:
         positioned = positioned_samples(system, sm, scenario, raw, steps_per_sample=m)
         samples = np.hstack([samples, positioned])
-        channels += channel_names(system, sm, scenario.accelerometers_deg)
+        channels += vocab.accelerometer_channels(name, scenario.accelerometers_deg)
         units += ["m/s^2"] * positioned.shape[1]
     if path:                                           # what record_forces promises: every output sample, or none
         raw.mesh_force = raw.mesh_force[::m] if record_forces else raw.mesh_force[:0]
@@ -504,22 +505,22 @@ def positioned_samples(system: System, member: int, scenario: Scenario, raw: Raw
                        steps_per_sample: int) -> np.ndarray:
     """The positioned accelerometers' samples (``planetvib.sim._accelerometer``), m/s^2.
 
-    The rigid-body part is the linear combination of the member's decimated
-    (noise-free) channels; the transfer path, computed at the integrator rate
-    from the mesh forces, passes the same anti-alias filter.  Noise is added
-    per channel at the scenario's SNR from its own stream (seeded by the
-    scenario's seed), so that the rigid-body channels keep the noise they had
-    before positioned accelerometers existed.
+    The rigid-body part (a linear combination of the member's accelerations)
+    and the transfer path (from the mesh forces) are summed at the integrator
+    rate and pass the anti-alias filter once; the filter is linear, so the
+    rigid-body part equals the combination of the decimated channels.  Noise
+    is added per channel at the scenario's SNR from its own stream (seeded by
+    the scenario's seed), so that the rigid-body channels keep the noise they
+    had before positioned accelerometers existed.
     """
     from planetvib.sim._sensor import add_noise, decimate
 
     angles = scenario.accelerometers_deg
-    rigid = decimate(raw.acc[:, :3], steps_per_sample)
-    out = rigid_channels(rigid, radius=rim_radius(system, member), angles_deg=angles)
+    out = rigid_channels(raw.acc[:, :3], radius=rim_radius(system, member), angles_deg=angles)
     if scenario.transfer_path == "planet-pass":
-        tp = transfer_path_channels(system, member, mesh_force=raw.mesh_force[:raw.acc.shape[0]], t=raw.t,
-                                    carrier_speed=system.carrier_speed(scenario.speed_rad_s), angles_deg=angles)
-        out += decimate(tp, steps_per_sample)[:out.shape[0]]
+        out += transfer_path_channels(system, member, mesh_force=raw.mesh_force[:raw.acc.shape[0]], t=raw.t,
+                                      carrier_speed=system.carrier_speed(scenario.speed_rad_s), angles_deg=angles)
+    out = decimate(out, steps_per_sample)
     rng = np.random.default_rng([scenario.seed, 0x5E51])
     return add_noise(out, snr_db=scenario.snr_db, rng=rng)
 
