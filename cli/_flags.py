@@ -108,14 +108,18 @@ def cli_message(exc: PlanetvibError, command: str | None) -> str:
     sets it in ``command`` (:data:`FLAGS`); any other error as it is.
 
     ``ConfigError("speed_rad_s", -121.0, "a number > 0")`` in ``simulate``
-    reads ``--speed: got -121.0, expected a number > 0``.
+    reads ``--speed: got -121.0, expected a number > 0``; any other error's
+    words are mapped the same way (``give sample_rate=`` reads ``give
+    --sample-rate``).
     """
     if callable(getattr(exc, "with_flags", None)):
         # an error that says how to map a file's sensors (planetvib.detect.MissingSensorsError)
         return exc.with_flags(_SENSOR_MAP_FLAGS)
-    if type(exc) is not ConfigError:
-        return str(exc)
     flags = FLAGS.get(command or "", {})
+    if type(exc) is not ConfigError:
+        # a recording's, a model's or a dataset's error names the API keywords it needs
+        # (``sample_rate``, ``speed_rad_s``): the command line reads them as its flags
+        return _flags_in_text(str(exc), flags)
     field = str(exc.field)
     flag = flags.get(field)
     if flag is None and (m := _INDEXED.match(field)) and m["base"] in flags:
@@ -125,3 +129,16 @@ def cli_message(exc: PlanetvibError, command: str | None) -> str:
     expected = _flags_in_text(str(exc.expected), flags)
     hint = _flags_in_text(str(exc.hint), flags) if exc.hint else None
     return str(ConfigError(flag, exc.value, expected, hint))
+
+
+def cli_text(text: str, command: str | None) -> str:
+    """Any words of the library (a warning, a skipped file's reason, a domain
+    verdict's reason) as ``command`` prints them: the API fields named in them
+    replaced by the command's flags (:data:`FLAGS`, :func:`_flags_in_text`).
+
+    >>> cli_text("give sample_rate= (Hz)", "features")
+    'give --sample-rate (Hz)'
+    >>> cli_text("check sample_rate and speed_rad_s", "score")
+    'check --sample-rate and --speed'
+    """
+    return _flags_in_text(str(text), FLAGS.get(command or "", {}))

@@ -32,7 +32,7 @@ from planetvib.cli import (_demo, _evaluate, _features, _generate, _inspect, _mo
 # named here too: the tests and the design document import them from planetvib.cli.main
 from planetvib.cli._args import ACCELERATION_UNIT_NAMES, _channel_map, _read_options  # noqa: F401
 from planetvib.cli._common import COMMANDS, EXIT_USAGE, _Parser, command, free_cores  # noqa: F401
-from planetvib.cli._flags import FLAGS, cli_message  # noqa: F401
+from planetvib.cli._flags import FLAGS, cli_message, cli_text  # noqa: F401
 from planetvib.errors import PlanetvibError
 
 #: The commands' modules, in the order ``planetvib --help`` lists them.
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def _one_line(message, category, filename, lineno, file=None, line=None):
         # warnings are for the user here: one line each, no source lines
-        print(f"planetvib {args.command or ''}: warning: {message}", file=sys.stderr)
+        print(f"planetvib {args.command or ''}: warning: {cli_text(message, args.command)}", file=sys.stderr)
 
     warnings.showwarning = _one_line
     if not args.command:

@@ -404,3 +404,43 @@ def test_several_unreadable_files_are_each_explained_once_above_the_error(tmp_pa
     assert code != 0
     assert (out + err).count("does not record its sample rate") == 2
     assert "every file was skipped (the reasons are above)" in err
+
+
+@pytest.mark.parametrize("command, text, flag", [
+    ("features", "no sample rate in the file: give sample_rate= (Hz)", "--sample-rate"),
+    ("score", "the mesh line is not where the model's kinematics put it: check sample_rate and speed_rad_s",
+     "--speed"),
+    ("features", "no kinematics: give mesh_hz, carrier_hz and planet_hz", "--planet-hz"),
+])
+def test_every_library_text_reads_with_the_flags(command, text, flag):
+    """Not only a ConfigError's field: a recording's error, a warning or a domain reason names the
+    API keywords, and the command line prints them as its flags (issue 17: the library never
+    spells a flag; the CLI alone maps)."""
+    from planetvib.cli._flags import cli_message, cli_text
+    from planetvib.errors import RecordingError
+    for out in (cli_message(RecordingError("run.csv", text), command), cli_text(text, command)):
+        assert flag in out, out
+        assert not _internal_names(out, command), out
+
+
+def test_a_warning_reads_with_the_flags(monkeypatch, capsys):
+    """A warning raised inside a command is printed on one line, with the flags of that command;
+    a command without the flag leaves the API's keyword as it is."""
+    import warnings
+
+    from planetvib.cli import main as cli_main
+    from planetvib.errors import PlanetvibError
+
+    def warn_then_fail(args):
+        warnings.simplefilter("always")  # the same warning twice, from two commands
+        warnings.warn("the stamps disagree with sample_rate=25600")
+        raise PlanetvibError("stop")
+
+    monkeypatch.setattr(warnings, "filters", list(warnings.filters))
+    monkeypatch.setattr(warnings, "showwarning", warnings.showwarning)
+    monkeypatch.setitem(cli_main.COMMANDS, "features", warn_then_fail)
+    monkeypatch.setitem(cli_main.COMMANDS, "presets", warn_then_fail)
+    assert cli_main.main(["features", "x.csv", "-o", "f.parquet"]) != 0
+    assert "features: warning: the stamps disagree with --sample-rate 25600\n" in capsys.readouterr().err
+    assert cli_main.main(["presets"]) != 0
+    assert "presets: warning: the stamps disagree with sample_rate=25600\n" in capsys.readouterr().err
