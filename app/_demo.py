@@ -43,7 +43,18 @@ DEMO_EXTRACTION = {"window_revs": vocab.DEFAULT_WINDOW_REVS, "sidebands": vocab.
 
 def run_demo(folder, *, jobs: int = 2, progress: bool = True, quick: bool = False, log=print) -> dict:
     """Run the demo into ``folder``; returns a summary dict (also in
-    ``summary.json``).  ``quick`` shrinks the dataset for tests."""
+    ``summary.json``).  ``quick`` shrinks the dataset for tests.
+
+    Examples
+    --------
+    The whole job takes about two minutes on two cores (``planetvib demo``):
+
+    >>> s = run_demo("demo", jobs=2, progress=False)  # doctest: +SKIP
+    >>> s["selected_model"], round(s["balanced_accuracy"], 2)  # doctest: +SKIP
+    ('hgb', 0.9)
+    >>> s["fresh"]["predicted_class"]  # doctest: +SKIP
+    'moderate'
+    """
     from planetvib.data import DatasetSpec, generate_dataset
 
     folder = Path(folder)
@@ -167,7 +178,21 @@ def sensor_visibility(scenario, sim) -> dict:
     """How much of a run's eccentricity each sensor saw: :func:`visibility` of
     a noise-free copy of the run against its twin without eccentricity (the
     same seed, so the same encoder disc errors), so that the difference is
-    the eccentricity's alone."""
+    the eccentricity's alone.
+
+    Examples
+    --------
+    A 20 µm run with both shaft encoders: every sensor's RMS difference
+    against the eccentricity-free twin, in the sensor's unit.
+
+    >>> from planetvib.sim import Scenario, simulate
+    >>> sc = Scenario(duration_s=0.05, transient_s=0.02, eccentricity_um=20.0, encoders=("sun", "carrier"))
+    >>> seen = sensor_visibility(sc, simulate(sc))
+    >>> sorted(seen)
+    ['enc.carrier.ias', 'enc.sun.ias', 'ring2.alpha_z', 'ring2.ax', 'ring2.ay', 'te.sun-carrier']
+    >>> seen["te.sun-carrier"]["unit"], seen["te.sun-carrier"]["rms_difference"] > 100.0
+    ('µrad', True)
+    """
     from planetvib.sim import simulate
 
     clean = scenario.replace(snr_db=vocab.NO_NOISE_SNR_DB)
@@ -195,6 +220,14 @@ def visibility(run, twin) -> dict:
     between the two encoders (``te.<in>-<out>``, µrad, uniform in carrier
     angle; :func:`planetvib.features.transmission_error`) when the run has
     two.  Used by the demo's report and ``bench/phase_visibility.py``.
+
+    Examples
+    --------
+    >>> from planetvib.sim import Scenario, simulate
+    >>> sc = Scenario(duration_s=0.05, transient_s=0.02, eccentricity_um=20.0, snr_db=float("inf"))
+    >>> seen = visibility(simulate(sc), simulate(sc.replace(eccentricity_um=0.0)))
+    >>> seen["ring2.ax"]["unit"], seen["ring2.ax"]["rms_difference"] > 0.0
+    ('m/s^2', True)
     """
     import numpy as np
 

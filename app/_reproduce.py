@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planetvib import vocab
 from planetvib._io import atomic_path, save_figure
 
 LEVELS_UM = tuple(float(x) for x in range(0, 90, 10))
@@ -61,16 +62,30 @@ def _spearman(x, y) -> float:
 
 
 def reproduce(folder, *, quick: bool = False, jobs: int = 1, progress: bool = True,
-              preset: str = "paper_compound") -> ReproduceResult:
+              preset: str = vocab.DEFAULT_PRESET) -> ReproduceResult:
     """Run the study and write its report into ``folder``.
 
     Parameters
     ----------
     quick : bool
-        0.25 s recorded per run (0.6 s otherwise... see ``duration``) for a
-        report in a few minutes.
+        0.25 s recorded per run after 0.1 s of transient (1 s after 0.2 s
+        otherwise), for a report in a few minutes.
     jobs : int
         Local worker processes.
+    preset : str
+        The gear set; the paper's compound set (the vocabulary's default
+        preset) unless told.
+
+    Examples
+    --------
+    The study is 18 runs (121 and 378 rad/s, 0 to 80 µm in steps of 10); with
+    ``quick`` it takes about a minute on two cores (``planetvib reproduce --quick``):
+
+    >>> r = reproduce("paper", quick=True, jobs=2, progress=False)  # doctest: +SKIP
+    >>> sorted(p.name for p in r.folder.iterdir())[:3]  # doctest: +SKIP
+    ['fig6_time_121.png', 'fig6_time_378.png', 'fig7_8_statistics.png']
+    >>> r.findings[0]["claim"], r.findings[0]["agrees"]  # doctest: +SKIP
+    ('PTP of ring2.alpha_z grows with eccentricity at 121 rad/s (conclusion 1)', True)
     """
     import pandas as pd
 

@@ -11,7 +11,19 @@ from typing import Any
 
 
 class PlanetvibError(Exception):
-    """Root of every error that planetvib raises on purpose."""
+    """Root of every error that planetvib raises on purpose.
+
+    Examples
+    --------
+    One ``except`` for everything the package refuses on purpose:
+
+    >>> from planetvib.sim import Scenario
+    >>> try:
+    ...     Scenario(speed_rad_s=-121.0)
+    ... except PlanetvibError as exc:
+    ...     print(exc)
+    speed_rad_s: got -121.0, expected a number > 0.0
+    """
 
 
 class ConfigError(PlanetvibError, ValueError):
@@ -30,6 +42,14 @@ class ConfigError(PlanetvibError, ValueError):
         What is allowed, in words (``"an integer >= 12"``).
     hint : str, optional
         How to fix it.
+
+    Examples
+    --------
+    >>> e = ConfigError("window_revs", 0, "a number of carrier revolutions > 0", hint="e.g. 1")
+    >>> print(e)
+    window_revs: got 0, expected a number of carrier revolutions > 0 (e.g. 1)
+    >>> e.field, e.value, isinstance(e, ValueError)
+    ('window_revs', 0, True)
     """
 
     def __init__(self, field: str, value: Any, expected: str, hint: str | None = None):
@@ -44,7 +64,21 @@ class ConfigError(PlanetvibError, ValueError):
 
 
 class RecordingError(PlanetvibError):
-    """A recording cannot be read or written (not MCAP, unreadable, missing data)."""
+    """A recording cannot be read or written (not MCAP, unreadable, missing data).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from planetvib.data import read_recording
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     bad = pathlib.Path(d) / "run.mcap"
+    ...     _ = bad.write_bytes(b"not an mcap file")
+    ...     try:
+    ...         read_recording(bad)
+    ...     except RecordingError as exc:
+    ...         print(exc.path == str(bad), exc.problem[:40])
+    True ...
+    """
 
     def __init__(self, path: Any, problem: str):
         self.path = str(path)
@@ -53,4 +87,18 @@ class RecordingError(PlanetvibError):
 
 
 class ModelError(PlanetvibError):
-    """A model file is unsafe, incompatible, or does not fit the input."""
+    """A model file is unsafe, incompatible, or does not fit the input.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from planetvib.detect import TrainedModel
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     bad = pathlib.Path(d) / "model.skops"
+    ...     _ = bad.write_bytes(b"not a model")
+    ...     try:
+    ...         TrainedModel.from_file(bad)
+    ...     except ModelError as exc:
+    ...         print(type(exc).__name__)
+    ModelError
+    """
