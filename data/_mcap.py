@@ -878,37 +878,11 @@ def write_recording(
         start_ns=start,
         chunk_s=chunk_s,
     )
-    # (time, order, kind, first sample, last sample): blocks of every stream in
-    # time order, so that each chunk holds the signal, tacho and encoder edges of one stretch.
-    plan = [
-        (start + _offset_ns(i, writer.sample_rate), 0, "signal", i, min(i + block_size, len(samples)))
-        for i in range(0, len(samples), block_size)
-    ]
     if tacho is not None:
         tacho = np.asarray(tacho)
         if tacho.ndim != 1:
             raise ConfigError("tacho", tacho.shape, "a 1-D array of shape (n_tacho,)")
-        tacho_block = max(1, round(block_size * writer.tacho_rate / writer.sample_rate))
-        plan += [
-            (start + _offset_ns(i, writer.tacho_rate), 1, "tacho", i, min(i + tacho_block, len(tacho)))
-            for i in range(0, len(tacho), tacho_block)
-        ]
-    if tracks:
-        # Stretch k starts at sample k * block_size; enough stretches for the signal and every edge.
-        last = max((float(t.times[-1]) for t in tracks.values() if t.n_edges), default=0.0)
-        n_stretches = max(
-            -(-len(samples) // block_size), math.floor(last * writer.sample_rate / block_size) + 1, 1
-        )
-        starts_ns = [_offset_ns(k * block_size, writer.sample_rate) for k in range(n_stretches)]
-        starts_s = np.asarray(starts_ns, dtype=np.float64) / _NS_PER_S
-        for order, (name, track) in enumerate(tracks.items(), start=2):
-            cuts = np.searchsorted(track.times, starts_s[1:], side="left")
-            bounds = np.concatenate(([0], cuts, [track.n_edges]))
-            plan += [
-                (start + starts_ns[k], order, "encoder", int(bounds[k]), int(bounds[k + 1]), name)
-                for k in range(n_stretches)
-            ]
-    plan.sort()
+    plan = _block_plan(writer, start, len(samples), block_size, tacho, tracks)
     with writer:
         for name, track in tracks.items():
             writer.add_encoder(name, member=track.member, lines_per_rev=track.lines_per_rev, clock_hz=track.clock_hz)
@@ -920,6 +894,56 @@ def write_recording(
             else:
                 writer.write_encoder_block(name[0], tracks[name[0]].times[i0:i1], t_ns)
     return writer.path
+
+
+def _block_plan(
+    writer: RecordingWriter,
+    start: int,
+    n_samples: int,
+    block_size: int,
+    tacho: np.ndarray | None,
+    tracks: dict[str, EncoderTrack],
+) -> list[tuple]:
+    """Every block to write, sorted: ``(time ns, order, kind, first, last[, encoder name])``.
+
+    The blocks of every stream in time order (signal, then tachometer, then
+    the encoders, at the same time), so that each chunk holds the signal,
+    tachometer and encoder edges of one stretch.
+    """
+    plan: list[tuple] = [
+        (start + _offset_ns(i, writer.sample_rate), 0, "signal", i, min(i + block_size, n_samples))
+        for i in range(0, n_samples, block_size)
+    ]
+    if tacho is not None:
+        tacho_block = max(1, round(block_size * writer.tacho_rate / writer.sample_rate))
+        plan += [
+            (start + _offset_ns(i, writer.tacho_rate), 1, "tacho", i, min(i + tacho_block, len(tacho)))
+            for i in range(0, len(tacho), tacho_block)
+        ]
+    if tracks:
+        plan += _encoder_plan(writer.sample_rate, start, n_samples, block_size, tracks)
+    plan.sort()
+    return plan
+
+
+def _encoder_plan(
+    rate: float, start: int, n_samples: int, block_size: int, tracks: dict[str, EncoderTrack]
+) -> list[tuple]:
+    """The encoder blocks: one per stretch of ``block_size`` samples and encoder, holding the edges in it."""
+    # Stretch k starts at sample k * block_size; enough stretches for the signal and every edge.
+    last = max((float(t.times[-1]) for t in tracks.values() if t.n_edges), default=0.0)
+    n_stretches = max(-(-n_samples // block_size), math.floor(last * rate / block_size) + 1, 1)
+    starts_ns = [_offset_ns(k * block_size, rate) for k in range(n_stretches)]
+    starts_s = np.asarray(starts_ns, dtype=np.float64) / _NS_PER_S
+    plan = []
+    for order, (name, track) in enumerate(tracks.items(), start=2):
+        cuts = np.searchsorted(track.times, starts_s[1:], side="left")
+        bounds = np.concatenate(([0], cuts, [track.n_edges]))
+        plan += [
+            (start + starts_ns[k], order, "encoder", int(bounds[k]), int(bounds[k + 1]), name)
+            for k in range(n_stretches)
+        ]
+    return plan
 
 
 def _check_tracks(encoders: Any) -> dict[str, EncoderTrack]:

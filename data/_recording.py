@@ -499,24 +499,15 @@ def _add_chunk(contents: _Contents, chunk: Chunk) -> None:
                 picked.starts.append(body + head)
                 picked.ends.append(end)
                 picked.times.append(log_time)
-                size = 9 + length
                 # One look at the next record in Python; only if it continues
                 # a run is the run followed with numpy (interleaved topics
                 # would make every numpy check a miss).
                 if (
-                    end + size <= end_of_chunk
+                    end + 9 + length <= end_of_chunk
                     and unpack_record(data, end) == (opcode, length)
                     and unpack_channel(data, end + 9)[0] == channel_id
                 ):
-                    count = _run_length(u8, end, size, length, channel_id)
-                    records = end + size * np.arange(count, dtype=np.int64)
-                    picked.flush()
-                    starts = records + (9 + head)
-                    times = np.lib.stride_tricks.sliding_window_view(u8, 8)[records + 9 + 6]
-                    picked.segments.append(
-                        (starts, starts + (length - head), np.ascontiguousarray(times).view("<u8")[:, 0])
-                    )
-                    end += size * count
+                    end = _take_run(picked, u8, end, length, channel_id)
             elif what in ("block", "encoder"):
                 blocks.append((channel_id, data[body + head : end]))
             elif what == "joint":
@@ -525,6 +516,30 @@ def _add_chunk(contents: _Contents, chunk: Chunk) -> None:
             (record,) = _parse(opcode, data[body:end])
             contents.add(record)  # later messages of this chunk need it
         offset = end
+    _commit_chunk(contents, u8, blocks, joints, imu)
+
+
+def _take_run(picked: _Picked, u8: np.ndarray, end: int, length: int, channel_id: int) -> int:
+    """Pick the run of Imu messages like the one before that starts at ``end``; return where the run ends."""
+    size = 9 + length
+    head = _MESSAGE_HEAD.size
+    count = _run_length(u8, end, size, length, channel_id)
+    records = end + size * np.arange(count, dtype=np.int64)
+    picked.flush()
+    starts = records + (9 + head)
+    times = np.lib.stride_tricks.sliding_window_view(u8, 8)[records + 9 + 6]
+    picked.segments.append((starts, starts + (length - head), np.ascontiguousarray(times).view("<u8")[:, 0]))
+    return end + size * count
+
+
+def _commit_chunk(
+    contents: _Contents,
+    u8: np.ndarray,
+    blocks: list[tuple[int, bytes]],
+    joints: list[tuple[int, bytes]],
+    imu: dict[int, _Picked],
+) -> None:
+    """Add the messages a whole chunk parsed into: blocks, joint states, and Imu rows cut out of ``u8``."""
     # Schemas and channels were added as they came (adding one twice is
     # harmless); messages only now that the whole chunk parsed, so that a
     # corrupt chunk adds none of its samples.
@@ -879,40 +894,11 @@ def _encoder_track(
 ) -> tuple[EncoderTrack | None, int]:
     """One encoder channel as an EncoderTrack (None if it says nothing), and its block count."""
     topic = channel.topic
-    blocks = []
-    for i, data in enumerate(datas):
-        try:
-            blocks.append(decode_encoder_block(data))
-        except ValueError as exc:
-            raise RecordingError(path, f"message {i} on {topic} is not a valid EncoderBlock: {exc}") from None
-    blocks.sort(key=lambda b: b.start_ns)
+    blocks = _encoder_blocks(path, topic, datas)
     member, lines, clock = _metadata_encoder(path, channel)
     counter_start = origin_ns
     if blocks:
-        first = blocks[0]
-        said = {"member": member, "lines_per_rev": lines, "clock_hz": clock}
-        found = {"member": first.member, "lines_per_rev": first.lines_per_rev, "clock_hz": first.clock_hz}
-        for key, value in said.items():
-            if value is not None and value != found[key]:
-                raise RecordingError(
-                    path, f"{topic} blocks say {key}={found[key]!r}, but its channel metadata says {value!r}"
-                )
-        member, lines, clock, counter_start = first.member, first.lines_per_rev, first.clock_hz, first.counter_start_ns
-        for i, block in enumerate(blocks):
-            now = (block.member, block.lines_per_rev, block.clock_hz, block.counter_start_ns)
-            if now != (member, lines, clock, counter_start):
-                raise RecordingError(
-                    path,
-                    f"{topic} block {i} (t = {block.start_ns} ns) has member, lines_per_rev, clock_hz, "
-                    f"counter_start {now}, the first block {(member, lines, clock, counter_start)}",
-                )
-            if clock > 0 and block.times_s.size or clock == 0 and block.ticks.size:
-                raise RecordingError(
-                    path,
-                    f"{topic} block {i} (t = {block.start_ns} ns) has edges in "
-                    f"{'edge_times_s' if clock > 0 else 'edge_ticks'} with clock_hz={clock!r}; "
-                    f"edge_ticks go with a clock > 0, edge_times_s with 0",
-                )
+        member, lines, clock, counter_start = _encoder_header(path, topic, blocks, member, lines, clock)
     if member is None or lines is None:
         return None, 0  # a foreign channel that says nothing
     if not lines >= 1 or not (clock is None or (math.isfinite(clock) and clock >= 0)):
@@ -920,6 +906,63 @@ def _encoder_track(
             path, f"{topic} has lines_per_rev={lines!r}, clock_hz={clock!r}; expected >= 1 and >= 0 Hz"
         )
     has_clock = bool(clock)
+    edges = _encoder_edges(path, topic, blocks, has_clock)
+    # Times count from the recording's start; the writer puts the counter's zero there.
+    times, clock_hz = _edge_times_s(path, topic, edges, clock if has_clock else None, counter_start - origin_ns,
+                                    stacklevel=stacklevel + 1)
+    if not np.all(np.isfinite(times)) or (times.size > 1 and not np.all(np.diff(times) > 0)):
+        raise RecordingError(path, f"{topic}: its edge times in s are not finite and strictly increasing")
+    track = EncoderTrack(
+        member=member, lines_per_rev=lines, times=times, clock_hz=clock_hz, name=_encoder_name(channel)
+    )
+    return track, len(blocks)
+
+
+def _encoder_blocks(path: Path, topic: str, datas: list[bytes]) -> list:
+    """The EncoderBlocks of a channel, decoded, in stamp order."""
+    blocks = []
+    for i, data in enumerate(datas):
+        try:
+            blocks.append(decode_encoder_block(data))
+        except ValueError as exc:
+            raise RecordingError(path, f"message {i} on {topic} is not a valid EncoderBlock: {exc}") from None
+    blocks.sort(key=lambda b: b.start_ns)
+    return blocks
+
+
+def _encoder_header(
+    path: Path, topic: str, blocks: list, member: str | None, lines: int | None, clock: float | None
+) -> tuple[str, int, float, int]:
+    """(member, lines, clock_hz, counter_start_ns) that every block says alike, and the channel metadata agrees with."""
+    first = blocks[0]
+    said = {"member": member, "lines_per_rev": lines, "clock_hz": clock}
+    found = {"member": first.member, "lines_per_rev": first.lines_per_rev, "clock_hz": first.clock_hz}
+    for key, value in said.items():
+        if value is not None and value != found[key]:
+            raise RecordingError(
+                path, f"{topic} blocks say {key}={found[key]!r}, but its channel metadata says {value!r}"
+            )
+    member, lines, clock, counter_start = first.member, first.lines_per_rev, first.clock_hz, first.counter_start_ns
+    for i, block in enumerate(blocks):
+        now = (block.member, block.lines_per_rev, block.clock_hz, block.counter_start_ns)
+        if now != (member, lines, clock, counter_start):
+            raise RecordingError(
+                path,
+                f"{topic} block {i} (t = {block.start_ns} ns) has member, lines_per_rev, clock_hz, "
+                f"counter_start {now}, the first block {(member, lines, clock, counter_start)}",
+            )
+        if clock > 0 and block.times_s.size or clock == 0 and block.ticks.size:
+            raise RecordingError(
+                path,
+                f"{topic} block {i} (t = {block.start_ns} ns) has edges in "
+                f"{'edge_times_s' if clock > 0 else 'edge_ticks'} with clock_hz={clock!r}; "
+                f"edge_ticks go with a clock > 0, edge_times_s with 0",
+            )
+    return member, lines, clock, counter_start
+
+
+def _encoder_edges(path: Path, topic: str, blocks: list, has_clock: bool) -> np.ndarray:
+    """The blocks' edges joined (ticks with a clock, else s), checked to increase."""
     edges = np.concatenate([b.ticks if has_clock else b.times_s for b in blocks]) if blocks else np.empty(0)
     if edges.size > 1:
         steps = np.diff(edges)
@@ -931,32 +974,31 @@ def _encoder_track(
                 f"({edges[k + 1].item()!r} after {edges[k].item()!r} {'ticks' if has_clock else 's'}); "
                 f"edges must increase",
             )
-    # Times count from the recording's start; the writer puts the counter's zero there.
-    offset_ns = counter_start - origin_ns
-    if not has_clock:
+    return edges
+
+
+def _edge_times_s(
+    path: Path, topic: str, edges: np.ndarray, clock: float | None, offset_ns: int, *, stacklevel: int
+) -> tuple[np.ndarray, float | None]:
+    """Edge times in s from the recording's start, the counter starting ``offset_ns`` after it, and the clock kept.
+
+    The clock is kept (the ticks shifted exactly) when the offset is a whole
+    number of ticks; otherwise the times are given without it, with a warning.
+    """
+    if clock is None:
         times = edges.astype(np.float64) + offset_ns / 1e9 if offset_ns else edges.astype(np.float64)
-        clock_hz = None
-    else:
-        shift = Fraction(offset_ns) * Fraction(clock) / 10**9
-        if shift.denominator == 1:
-            edges = edges + int(shift)
-            clock_hz = clock
-            times = edges / clock
-        else:
-            times = edges / clock + offset_ns / 1e9
-            clock_hz = None
-            warnings.warn(
-                f"{path}: the counter of {topic} starts {offset_ns} ns from the recording's start, not a whole "
-                f"number of its {clock!r} Hz ticks; its edge times are given in s without a clock",
-                RecordingWarning,
-                stacklevel=stacklevel,
-            )
-    if not np.all(np.isfinite(times)) or (times.size > 1 and not np.all(np.diff(times) > 0)):
-        raise RecordingError(path, f"{topic}: its edge times in s are not finite and strictly increasing")
-    track = EncoderTrack(
-        member=member, lines_per_rev=lines, times=times, clock_hz=clock_hz, name=_encoder_name(channel)
+        return times, None
+    shift = Fraction(offset_ns) * Fraction(clock) / 10**9
+    if shift.denominator == 1:
+        edges = edges + int(shift)
+        return edges / clock, clock
+    warnings.warn(
+        f"{path}: the counter of {topic} starts {offset_ns} ns from the recording's start, not a whole "
+        f"number of its {clock!r} Hz ticks; its edge times are given in s without a clock",
+        RecordingWarning,
+        stacklevel=stacklevel,
     )
-    return track, len(blocks)
+    return edges / clock + offset_ns / 1e9, None
 
 
 def _joint_tracks(
@@ -1147,64 +1189,11 @@ def _imu_recording(
     stacklevel: int,
 ) -> Recording:
     """One Imu topic as a Recording: ``imu.ax, imu.ay, imu.az`` (m/s^2), ``imu.wx, ...`` (rad/s)."""
-    if options.topic is None and len(imu_topics) > 1:
-        raise ConfigError(
-            option_field("topic"),
-            None,
-            f"one of the {IMU_SCHEMA_NAME} topics of {path}: {imu_topics}",
-            hint="the file has several IMUs; say which to read",
-        )
-    topic = options.topic if options.topic is not None else imu_topics[0]
-    ids = sorted(c.id for c in contents.channels.values() if c.topic == topic and contents.kind(c.id) == "imu")
-    parts = []
-    for channel_id in ids:  # rosbag2 writes one channel per topic; others may write several
-        raw = contents.imu.get(channel_id)
-        if raw is not None and raw.count:
-            try:
-                parts.append(raw.decode())
-            except ImuDecodeError as exc:
-                raise RecordingError(
-                    path, f"{topic}: message {exc.index} is not a CDR {IMU_SCHEMA_NAME} message: {exc.problem}"
-                ) from None
-    if not parts:
-        cut = "" if contents.complete else f" (the file is truncated after byte {contents.stop_offset})"
-        raise RecordingError(path, f"{topic} ({IMU_SCHEMA_NAME}) has no messages{cut}")
-    if len(parts) == 1:
-        messages, log_times = parts[0]
-    else:
-        messages = ImuMessages(*(np.concatenate(f) for f in zip(*(m for m, _ in parts))))
-        log_times = np.concatenate([t for _, t in parts])
-    # Messages are stored in arrival order; the samples belong in stamp order.
-    order = np.argsort(messages.stamp_ns, kind="stable")
-    stamps = messages.stamp_ns[order]
-    source = "header stamps"
-    if len(stamps) > 1 and not np.median(np.diff(stamps)) > 0 and np.median(np.diff(np.sort(log_times))) > 0:
-        # Drivers that leave header.stamp at zero exist; the recorder's
-        # log_time is the next best clock.
-        order = np.argsort(log_times, kind="stable")
-        stamps = log_times[order]
-        source = "MCAP log times"
-        warnings.warn(
-            f"{path}: the header stamps of {topic} do not advance; using the MCAP log times instead",
-            RecordingWarning,
-            stacklevel=stacklevel,
-        )
+    topic = _imu_topic(path, imu_topics, options)
+    messages, log_times = _imu_messages(path, contents, topic)
+    order, stamps, source = _imu_order(path, topic, messages, log_times, stacklevel=stacklevel + 1)
     rate = _stamp_rate(path, topic, stamps, source, options, stacklevel=stacklevel + 1)
-    names, units, columns = [], [], []
-    for name, unit, field_name, axis in _IMU_CHANNELS:
-        values = getattr(messages, field_name)
-        covariance = getattr(messages, field_name + "_covariance")
-        # Imu.msg: "If you have no estimate for one of the data elements ...
-        # please set element 0 of the associated covariance matrix to -1".
-        if np.all(covariance[:, 0] == -1.0):
-            continue
-        names.append(name)
-        units.append(unit)
-        columns.append(values[order, axis])
-    if not columns:
-        raise RecordingError(
-            path, f"{topic}: every message marks both linear_acceleration and angular_velocity as absent"
-        )
+    names, units, columns = _imu_columns(path, topic, messages, order)
     selection = select_columns(path, names, options)
     encoders, encoder_note = _mcap_encoders(path, contents, options, int(stamps[0]), stacklevel=stacklevel + 1)
     recording = build_recording(
@@ -1236,6 +1225,84 @@ def _imu_recording(
             stacklevel=stacklevel,
         )
     return recording
+
+
+def _imu_topic(path: Path, imu_topics: list[str], options: ReadOptions) -> str:
+    """The Imu topic to read: the one ``options.topic`` names, or the file's only one."""
+    if options.topic is None and len(imu_topics) > 1:
+        raise ConfigError(
+            option_field("topic"),
+            None,
+            f"one of the {IMU_SCHEMA_NAME} topics of {path}: {imu_topics}",
+            hint="the file has several IMUs; say which to read",
+        )
+    return options.topic if options.topic is not None else imu_topics[0]
+
+
+def _imu_messages(path: Path, contents: _Contents, topic: str) -> tuple[ImuMessages, np.ndarray]:
+    """Every message of ``topic`` decoded, in file order, and their MCAP log times (ns)."""
+    ids = sorted(c.id for c in contents.channels.values() if c.topic == topic and contents.kind(c.id) == "imu")
+    parts = []
+    for channel_id in ids:  # rosbag2 writes one channel per topic; others may write several
+        raw = contents.imu.get(channel_id)
+        if raw is not None and raw.count:
+            try:
+                parts.append(raw.decode())
+            except ImuDecodeError as exc:
+                raise RecordingError(
+                    path, f"{topic}: message {exc.index} is not a CDR {IMU_SCHEMA_NAME} message: {exc.problem}"
+                ) from None
+    if not parts:
+        cut = "" if contents.complete else f" (the file is truncated after byte {contents.stop_offset})"
+        raise RecordingError(path, f"{topic} ({IMU_SCHEMA_NAME}) has no messages{cut}")
+    if len(parts) == 1:
+        return parts[0]
+    messages = ImuMessages(*(np.concatenate(f) for f in zip(*(m for m, _ in parts))))
+    return messages, np.concatenate([t for _, t in parts])
+
+
+def _imu_order(
+    path: Path, topic: str, messages: ImuMessages, log_times: np.ndarray, *, stacklevel: int
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """The samples' order, their sorted stamps (ns) and the clock they come from (header stamps or log times)."""
+    # Messages are stored in arrival order; the samples belong in stamp order.
+    order = np.argsort(messages.stamp_ns, kind="stable")
+    stamps = messages.stamp_ns[order]
+    source = "header stamps"
+    if len(stamps) > 1 and not np.median(np.diff(stamps)) > 0 and np.median(np.diff(np.sort(log_times))) > 0:
+        # Drivers that leave header.stamp at zero exist; the recorder's
+        # log_time is the next best clock.
+        order = np.argsort(log_times, kind="stable")
+        stamps = log_times[order]
+        source = "MCAP log times"
+        warnings.warn(
+            f"{path}: the header stamps of {topic} do not advance; using the MCAP log times instead",
+            RecordingWarning,
+            stacklevel=stacklevel,
+        )
+    return order, stamps, source
+
+
+def _imu_columns(
+    path: Path, topic: str, messages: ImuMessages, order: np.ndarray
+) -> tuple[list[str], list[str], list[np.ndarray]]:
+    """The channels of :data:`_IMU_CHANNELS` the messages hold: names, units and columns in ``order``."""
+    names, units, columns = [], [], []
+    for name, unit, field_name, axis in _IMU_CHANNELS:
+        values = getattr(messages, field_name)
+        covariance = getattr(messages, field_name + "_covariance")
+        # Imu.msg: "If you have no estimate for one of the data elements ...
+        # please set element 0 of the associated covariance matrix to -1".
+        if np.all(covariance[:, 0] == -1.0):
+            continue
+        names.append(name)
+        units.append(unit)
+        columns.append(values[order, axis])
+    if not columns:
+        raise RecordingError(
+            path, f"{topic}: every message marks both linear_acceleration and angular_velocity as absent"
+        )
+    return names, units, columns
 
 
 def _stamp_rate(
