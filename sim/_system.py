@@ -596,95 +596,147 @@ _SYSTEM_KEYS = {"name", "description", "mesh_damping_ratio", "backlash_um", "loa
 
 
 def _build(data: dict, source: str, **overrides) -> System:
+    """The System a parsed TOML description (and its overrides) describes."""
     data = _apply_overrides(data, overrides)
     root = Table(data, "")
     root.check_keys({"system", "gears", "bearings", "members", "planet_sets", "eccentricity"})
-    st = root.table("system")
-    st.check_keys(_SYSTEM_KEYS)
-    name = st.string("name")
-    description = st.string("description", "")
-    zeta_mesh = st.number("mesh_damping_ratio", 0.05, nonnegative=True)
-    backlash = st.number("backlash_um", 0.0, nonnegative=True)
-    load = st.number("load_torque_nm", 0.0, nonnegative=True)
-    k_const = st.number("mesh_stiffness_n_m", None, positive=True)
-    samples = st.integer("mesh_samples", 256, minimum=16)
-
+    opts = _system_options(root.table("system"))
     gears_t = root.table("gears")
     gears = {g: _gear(gears_t.table(g), g) for g in gears_t.data}
+    bearings = _bearing_tables(root)
+    bodies, supports, links, drive_k_given = _central_members(root.table("members"), gears, bearings)
+    carrier = _carrier_of(bodies)
+    planet_meshes, pp_meshes = _planet_sets(data.get("planet_sets"), gears, bearings, bodies, links, carrier)
+    _check_geometry(bodies, planet_meshes, pp_meshes)
 
-    bearings = {}
-    if root.has("bearings"):
-        bt = root.table("bearings")
-        bearings = {b: _bearing(bt.table(b)) for b in bt.data}
+    input_body = next(i for i, b in enumerate(bodies) if b.role == "input")
+    out = [i for i, b in enumerate(bodies) if b.role == "output"]
+    output_body = out[0] if out else -1
+    ratios = _kinematics(bodies, carrier, input_body, planet_meshes, pp_meshes)
 
-    def get_bearing(t: Table, key: str):
-        bname = t.string(key)
-        if bname not in bearings:
-            raise ConfigError(t.field(key), bname, "the name of a [bearings] table",
-                              "defined: " + (", ".join(bearings) or "none"))
-        return bname, bearings[bname]
+    mesh_list = _mesh_list(bodies, planet_meshes, pp_meshes)
+    tables = _stiffness_tables(mesh_list, bodies, opts["k_const"], opts["samples"])
+    supports = _with_drive(supports, bodies, input_body, drive_k_given, tables)
+    proto = System(name=opts["name"], description=opts["description"], bodies=tuple(bodies), meshes=(),
+                   supports=tuple(supports), bearings=tuple(links), input_body=input_body, output_body=output_body,
+                   carrier_body=carrier, load_torque=opts["load"], speed_ratios=ratios,
+                   mesh_damping_ratio=opts["zeta_mesh"], source=source, raw=data)
+    sysj, forces = _working_flanks(proto, mesh_list, tables, opts["backlash"])
+    sysj = _mesh_damping(sysj, opts["zeta_mesh"])
+    sysj = _phase_meshes(sysj, forces)
+    return dataclasses.replace(sysj, eccentricity_toward=_eccentricity_toward(root, sysj))
 
-    # -- central members
+
+def _system_options(st: Table) -> dict:
+    """The ``[system]`` table's options, SI."""
+    st.check_keys(_SYSTEM_KEYS)
+    return dict(name=st.string("name"),
+                description=st.string("description", ""),
+                zeta_mesh=st.number("mesh_damping_ratio", 0.05, nonnegative=True),
+                backlash=st.number("backlash_um", 0.0, nonnegative=True),
+                load=st.number("load_torque_nm", 0.0, nonnegative=True),
+                k_const=st.number("mesh_stiffness_n_m", None, positive=True),
+                samples=st.integer("mesh_samples", 256, minimum=16))
+
+
+def _bearing_tables(root: Table) -> dict:
+    """The ``[bearings]`` tables by name: (RollingBearing or None, k N/m, c N s/m)."""
+    if not root.has("bearings"):
+        return {}
+    bt = root.table("bearings")
+    return {b: _bearing(bt.table(b)) for b in bt.data}
+
+
+def _get_bearing(bearings: dict, t: Table, key: str):
+    """The bearing a member or planet set names in ``key``: (name, bearing tuple)."""
+    bname = t.string(key)
+    if bname not in bearings:
+        raise ConfigError(t.field(key), bname, "the name of a [bearings] table",
+                          "defined: " + (", ".join(bearings) or "none"))
+    return bname, bearings[bname]
+
+
+def _central_members(mt: Table, gears: dict, bearings: dict):
+    """The ``[members]`` tables: their bodies, supports, ground bearings and
+    given drive stiffnesses (body index -> N m/rad)."""
     bodies: list[Body] = []
     supports: list[Support] = []
     links: list[BearingLink] = []
-    mt = root.table("members")
-    member_index = {}
-    roles = {}
     drive_k_given = {}
     for mname in mt.data:
-        t = mt.table(mname)
-        t.check_keys(_MEMBER_KEYS)
-        role = t.string("role", choices=ROLES)
-        gname = t.string("gear", None)
-        if gname is not None:
-            if gname not in gears:
-                raise ConfigError(t.field("gear"), gname, "the name of a [gears] table",
-                                  "defined: " + ", ".join(gears))
-            gear = gears[gname]
-            mass, inertia = _gear_mass(gear, t)
-        else:
-            gear = None
-            mass = t.number("mass_kg", positive=True)
-            inertia = t.number("inertia_kg_m2", positive=True)
         idx = len(bodies)
-        member_index[mname] = idx
-        roles[mname] = role
-        bodies.append(Body(name=mname, kind="central", role=role, mass=mass, inertia=inertia, gear=gear))
-        ksup = t.number("support_stiffness_n_m", 0.0, nonnegative=True)
-        csup = t.number("support_damping_n_s_m", 0.0, nonnegative=True)
-        if t.has("torsional_stiffness_u_n_m"):
-            # Lin & Parker give torsional stiffness in N/m of u = r_b theta
-            if gear is None:
-                raise ConfigError(t.field("torsional_stiffness_u_n_m"), t.raw("torsional_stiffness_u_n_m"),
-                                  "a member with a gear", "use torsional_stiffness_n_m_rad for the carrier")
-            kth = t.number("torsional_stiffness_u_n_m", nonnegative=True) * _base_radius(gear) ** 2
-        else:
-            kth = t.number("torsional_stiffness_n_m_rad", 0.0, nonnegative=True)
-        if role == "input" and t.has("drive_stiffness_n_m_rad"):
-            drive_k_given[idx] = t.number("drive_stiffness_n_m_rad", nonnegative=True)
-        cth = t.number("torsional_damping_n_m_s_rad", 0.0, nonnegative=True)
-        if role == "grounded" and kth == 0.0:
-            raise ConfigError(t.field("torsional_stiffness_n_m_rad"), 0.0, "a stiffness > 0 for a grounded member")
-        if t.has("bearing"):
-            bname, (rb, kb, cb) = get_bearing(t, "bearing")
-            links.append(BearingLink(name=f"{mname}.{bname}", inner=idx, outer=-1, bearing=rb, k=kb, c=cb))
-        supports.append(Support(body=idx, kx=ksup, ky=ksup, ktheta=kth, cx=csup, cy=csup, ctheta=cth))
+        body, support, link, kd = _central_member(mt.table(mname), mname, idx, gears, bearings)
+        bodies.append(body)
+        if kd is not None:
+            drive_k_given[idx] = kd
+        if link is not None:
+            links.append(link)
+        supports.append(support)
+    return bodies, supports, links, drive_k_given
 
+
+def _central_member(t: Table, mname: str, idx: int, gears: dict, bearings: dict):
+    """One member's Body, Support, ground BearingLink (or None) and drive stiffness (or None)."""
+    t.check_keys(_MEMBER_KEYS)
+    role = t.string("role", choices=ROLES)
+    gname = t.string("gear", None)
+    if gname is not None:
+        if gname not in gears:
+            raise ConfigError(t.field("gear"), gname, "the name of a [gears] table",
+                              "defined: " + ", ".join(gears))
+        gear = gears[gname]
+        mass, inertia = _gear_mass(gear, t)
+    else:
+        gear = None
+        mass = t.number("mass_kg", positive=True)
+        inertia = t.number("inertia_kg_m2", positive=True)
+    body = Body(name=mname, kind="central", role=role, mass=mass, inertia=inertia, gear=gear)
+    ksup = t.number("support_stiffness_n_m", 0.0, nonnegative=True)
+    csup = t.number("support_damping_n_s_m", 0.0, nonnegative=True)
+    if t.has("torsional_stiffness_u_n_m"):
+        # Lin & Parker give torsional stiffness in N/m of u = r_b theta
+        if gear is None:
+            raise ConfigError(t.field("torsional_stiffness_u_n_m"), t.raw("torsional_stiffness_u_n_m"),
+                              "a member with a gear", "use torsional_stiffness_n_m_rad for the carrier")
+        kth = t.number("torsional_stiffness_u_n_m", nonnegative=True) * _base_radius(gear) ** 2
+    else:
+        kth = t.number("torsional_stiffness_n_m_rad", 0.0, nonnegative=True)
+    kd = None
+    if role == "input" and t.has("drive_stiffness_n_m_rad"):
+        kd = t.number("drive_stiffness_n_m_rad", nonnegative=True)
+    cth = t.number("torsional_damping_n_m_s_rad", 0.0, nonnegative=True)
+    if role == "grounded" and kth == 0.0:
+        raise ConfigError(t.field("torsional_stiffness_n_m_rad"), 0.0, "a stiffness > 0 for a grounded member")
+    link = None
+    if t.has("bearing"):
+        bname, (rb, kb, cb) = _get_bearing(bearings, t, "bearing")
+        link = BearingLink(name=f"{mname}.{bname}", inner=idx, outer=-1, bearing=rb, k=kb, c=cb)
+    support = Support(body=idx, kx=ksup, ky=ksup, ktheta=kth, cx=csup, cy=csup, ctheta=cth)
+    return body, support, link, kd
+
+
+def _carrier_of(bodies: list[Body]) -> int:
+    """Check the members' roles (one input, at most one output, one member
+    without a gear) and return the carrier's body index."""
+    roles = [b.role for b in bodies]
     for role in ("input",):
-        if sum(r == role for r in roles.values()) != 1:
-            raise ConfigError("members.*.role", sorted(roles.values()), f"exactly one member with role {role!r}")
-    if sum(r == "output" for r in roles.values()) > 1:
-        raise ConfigError("members.*.role", sorted(roles.values()), "at most one member with role 'output'")
-    carrier_names = [m for m in member_index if bodies[member_index[m]].gear is None]
-    if len(carrier_names) != 1:
-        raise ConfigError("members", list(member_index), "exactly one member without a gear (the carrier)")
-    carrier = member_index[carrier_names[0]]
+        if sum(r == role for r in roles) != 1:
+            raise ConfigError("members.*.role", sorted(roles), f"exactly one member with role {role!r}")
+    if sum(r == "output" for r in roles) > 1:
+        raise ConfigError("members.*.role", sorted(roles), "at most one member with role 'output'")
+    carrier = [i for i, b in enumerate(bodies) if b.gear is None]
+    if len(carrier) != 1:
+        raise ConfigError("members", [b.name for b in bodies], "exactly one member without a gear (the carrier)")
+    return carrier[0]
 
-    # -- planets
-    psets = data.get("planet_sets")
+
+def _planet_sets(psets, gears: dict, bearings: dict, bodies: list[Body], links: list[BearingLink], carrier: int):
+    """Place the ``[[planet_sets]]``' planets: appends their bodies and
+    bearings, returns the (planet, central member) and (partner planet,
+    planet) mesh pairs."""
     if not isinstance(psets, list) or not psets:
         raise ConfigError("planet_sets", psets, "an array of tables [[planet_sets]]")
+    member_index = {b.name: i for i, b in enumerate(bodies)}
     set_members: dict[str, list[int]] = {}
     planet_meshes: list[tuple[int, int]] = []  # (planet, central member) pairs
     pp_meshes: list[tuple[int, int]] = []  # (partner planet, planet)
@@ -692,70 +744,18 @@ def _build(data: dict, source: str, **overrides) -> System:
         t = Table(raw_ps, f"planet_sets[{k}]")
         t.check_keys(_PSET_KEYS)
         sname = t.string("name")
-        gname = t.string("gear")
-        if gname not in gears:
-            raise ConfigError(t.field("gear"), gname, "the name of a [gears] table", "defined: " + ", ".join(gears))
-        g = gears[gname]
-        if g.internal:
-            raise ConfigError(t.field("gear"), gname, "an external gear for a planet")
+        gname, g = _planet_gear(t, gears)
         count = t.integer("count", minimum=1)
-        meshes_with = t.strings("meshes", [])
-        for c in meshes_with:
-            if c not in member_index:
-                raise ConfigError(t.field("meshes"), c, "names of [members]", "defined: " + ", ".join(member_index))
-            if bodies[member_index[c]].gear is None:
-                raise ConfigError(t.field("meshes"), c, "a member with a gear (not the carrier)")
+        meshes_with = _planet_meshes_with(t, bodies, member_index)
         partner = t.string("partner", None)
         names = t.strings("names", [f"{sname}{i + 1}" for i in range(count)])
         if len(names) != count:
             raise ConfigError(t.field("names"), names, f"{count} names (one per planet)")
         mass, inertia = _gear_mass(g, t)
-        # radius from the first central mesh (centre distance), else from the partner
-        if meshes_with:
-            cg = bodies[member_index[meshes_with[0]]].gear
-            radius = (_pitch_radius(cg) - _pitch_radius(g)) if cg.internal else (_pitch_radius(cg) + _pitch_radius(g))
-            for c in meshes_with[1:]:
-                cg2 = bodies[member_index[c]].gear
-                r2 = (_pitch_radius(cg2) - _pitch_radius(g)) if cg2.internal else (_pitch_radius(cg2) + _pitch_radius(g))
-                if abs(r2 - radius) > 1e-9 + 1e-6 * radius:
-                    raise ConfigError(t.field("meshes"), meshes_with,
-                                      "central gears at the same centre distance from the planet",
-                                      f"{meshes_with[0]} puts the planet at r = {radius * 1e3:.4f} mm, "
-                                      f"{c} at r = {r2 * 1e3:.4f} mm: change the tooth counts")
-        else:
-            radius = None
-        if t.has("angles_deg"):
-            angles = t.numbers("angles_deg")
-            if len(angles) != count:
-                raise ConfigError(t.field("angles_deg"), t.raw("angles_deg"), f"{count} angles")
-        else:
-            first = t.number("first_angle_deg", 0.0)
-            angles = [first + 2 * math.pi * i / count for i in range(count)]
+        radius = _planet_radius(t, g, meshes_with, bodies, member_index)
+        angles = _planet_angles(t, count)
         if partner is not None:
-            if partner not in set_members:
-                raise ConfigError(t.field("partner"), partner, "the name of an earlier planet set",
-                                  "defined so far: " + (", ".join(set_members) or "none"))
-            partners = set_members[partner]
-            if len(partners) != count:
-                raise ConfigError(t.field("count"), count, f"{len(partners)} (the count of set {partner!r})")
-            side = t.integer("side", 1)
-            if side not in (-1, 1):
-                raise ConfigError(t.field("side"), side, "+1 or -1 (which side of its partner)")
-            new_angles = []
-            for i, pidx in enumerate(partners):
-                pb = bodies[pidx]
-                d = _pitch_radius(pb.gear) + _pitch_radius(g)  # external planet-planet mesh
-                if radius is None:
-                    raise ConfigError(t.field("meshes"), meshes_with,
-                                      "at least one central member", "a planet meshing only a planet is not placed")
-                # law of cosines: angle between the two planets seen from the centre
-                cosg = (pb.radius ** 2 + radius ** 2 - d ** 2) / (2 * pb.radius * radius)
-                if not -1.0 < cosg < 1.0:
-                    raise ConfigError(t.field("gear"), gname, "a planet that can reach both its partner and its central gear",
-                                      f"partner at r = {pb.radius * 1e3:.3f} mm, this planet at r = {radius * 1e3:.3f} mm, "
-                                      f"centre distance {d * 1e3:.3f} mm do not close a triangle")
-                new_angles.append(pb.angle + side * math.acos(cosg))
-            angles = new_angles
+            angles = _partner_angles(t, g, gname, count, radius, meshes_with, partner, set_members, bodies)
         if radius is None:
             raise ConfigError(t.field("meshes"), meshes_with, "at least one central member to mesh with")
         idxs = []
@@ -768,35 +768,121 @@ def _build(data: dict, source: str, **overrides) -> System:
                 planet_meshes.append((idx, member_index[c]))
             if partner is not None:
                 pp_meshes.append((set_members[partner][i], idx))
-            bname, (rb, kb, cb) = get_bearing(t, "bearing")
+            bname, (rb, kb, cb) = _get_bearing(bearings, t, "bearing")
             links.append(BearingLink(name=f"{names[i]}.{bname}", inner=carrier, outer=idx, bearing=rb, k=kb, c=cb,
                                      planet=idx))
         set_members[sname] = idxs
+    return planet_meshes, pp_meshes
 
-    # -- geometric checks of the meshes
+
+def _planet_gear(t: Table, gears: dict):
+    """A planet set's gear: (name, gear), an external gear of ``[gears]``."""
+    gname = t.string("gear")
+    if gname not in gears:
+        raise ConfigError(t.field("gear"), gname, "the name of a [gears] table", "defined: " + ", ".join(gears))
+    g = gears[gname]
+    if g.internal:
+        raise ConfigError(t.field("gear"), gname, "an external gear for a planet")
+    return gname, g
+
+
+def _planet_meshes_with(t: Table, bodies: list[Body], member_index: dict) -> list[str]:
+    """The central members (with a gear) a planet set meshes with."""
+    meshes_with = t.strings("meshes", [])
+    for c in meshes_with:
+        if c not in member_index:
+            raise ConfigError(t.field("meshes"), c, "names of [members]", "defined: " + ", ".join(member_index))
+        if bodies[member_index[c]].gear is None:
+            raise ConfigError(t.field("meshes"), c, "a member with a gear (not the carrier)")
+    return meshes_with
+
+
+def _planet_radius(t: Table, g, meshes_with: list[str], bodies: list[Body], member_index: dict) -> float | None:
+    """The planets' centre radius (m) from the first central mesh's centre
+    distance, the same for every central mesh; None without a central mesh."""
+    if not meshes_with:
+        return None
+    cg = bodies[member_index[meshes_with[0]]].gear
+    radius = (_pitch_radius(cg) - _pitch_radius(g)) if cg.internal else (_pitch_radius(cg) + _pitch_radius(g))
+    for c in meshes_with[1:]:
+        cg2 = bodies[member_index[c]].gear
+        r2 = (_pitch_radius(cg2) - _pitch_radius(g)) if cg2.internal else (_pitch_radius(cg2) + _pitch_radius(g))
+        if abs(r2 - radius) > 1e-9 + 1e-6 * radius:
+            raise ConfigError(t.field("meshes"), meshes_with,
+                              "central gears at the same centre distance from the planet",
+                              f"{meshes_with[0]} puts the planet at r = {radius * 1e3:.4f} mm, "
+                              f"{c} at r = {r2 * 1e3:.4f} mm: change the tooth counts")
+    return radius
+
+
+def _planet_angles(t: Table, count: int) -> list[float]:
+    """The planets' angles on the carrier (rad): as listed, else equally spaced."""
+    if t.has("angles_deg"):
+        angles = t.numbers("angles_deg")
+        if len(angles) != count:
+            raise ConfigError(t.field("angles_deg"), t.raw("angles_deg"), f"{count} angles")
+        return angles
+    first = t.number("first_angle_deg", 0.0)
+    return [first + 2 * math.pi * i / count for i in range(count)]
+
+
+def _partner_angles(t: Table, g, gname: str, count: int, radius: float | None, meshes_with: list[str],
+                    partner: str, set_members: dict, bodies: list[Body]) -> list[float]:
+    """Angles (rad) of planets that each mesh with a planet of an earlier set
+    and with a central gear: the triangle of the three centres."""
+    if partner not in set_members:
+        raise ConfigError(t.field("partner"), partner, "the name of an earlier planet set",
+                          "defined so far: " + (", ".join(set_members) or "none"))
+    partners = set_members[partner]
+    if len(partners) != count:
+        raise ConfigError(t.field("count"), count, f"{len(partners)} (the count of set {partner!r})")
+    side = t.integer("side", 1)
+    if side not in (-1, 1):
+        raise ConfigError(t.field("side"), side, "+1 or -1 (which side of its partner)")
+    new_angles = []
+    for i, pidx in enumerate(partners):
+        pb = bodies[pidx]
+        d = _pitch_radius(pb.gear) + _pitch_radius(g)  # external planet-planet mesh
+        if radius is None:
+            raise ConfigError(t.field("meshes"), meshes_with,
+                              "at least one central member", "a planet meshing only a planet is not placed")
+        # law of cosines: angle between the two planets seen from the centre
+        cosg = (pb.radius ** 2 + radius ** 2 - d ** 2) / (2 * pb.radius * radius)
+        if not -1.0 < cosg < 1.0:
+            raise ConfigError(t.field("gear"), gname, "a planet that can reach both its partner and its central gear",
+                              f"partner at r = {pb.radius * 1e3:.3f} mm, this planet at r = {radius * 1e3:.3f} mm, "
+                              f"centre distance {d * 1e3:.3f} mm do not close a triangle")
+        new_angles.append(pb.angle + side * math.acos(cosg))
+    return new_angles
+
+
+def _check_geometry(bodies: list[Body], planet_meshes, pp_meshes) -> None:
+    """Geometric checks of every mesh and of the planets' clearance."""
     for (pidx, cidx) in planet_meshes:
         _check_pair(bodies[pidx], bodies[cidx])
     for (aidx, bidx) in pp_meshes:
         _check_pair(bodies[aidx], bodies[bidx])
     _check_no_overlap(bodies, pp_meshes)
 
-    # -- kinematics
-    input_body = next(i for i, b in enumerate(bodies) if b.role == "input")
-    out = [i for i, b in enumerate(bodies) if b.role == "output"]
-    output_body = out[0] if out else -1
-    ratios = _kinematics(bodies, carrier, input_body, planet_meshes, pp_meshes)
 
-    # -- mesh geometry and stiffness
+def _mesh_list(bodies: list[Body], planet_meshes, pp_meshes) -> list[dict]:
+    """Every mesh's geometry (:func:`_mesh_geometry`), central meshes first."""
     mesh_list = []
     for (pidx, cidx) in planet_meshes:
-        pb, cb = bodies[pidx], bodies[cidx]
+        cb = bodies[cidx]
         if cb.gear.internal:
             mesh_list.append(_mesh_geometry(bodies, pidx, cidx, internal=True, kind="ring-planet"))
         else:
             mesh_list.append(_mesh_geometry(bodies, cidx, pidx, internal=False, kind="sun-planet"))
     for (aidx, bidx) in pp_meshes:
         mesh_list.append(_mesh_geometry(bodies, aidx, bidx, internal=False, kind="planet-planet"))
+    return mesh_list
 
+
+def _stiffness_tables(mesh_list: list[dict], bodies: list[Body], k_const: float | None,
+                      samples: int) -> list[tuple[np.ndarray, float]]:
+    """Each mesh's stiffness table (N/m) and contact ratio: the constant
+    stiffness if given, else :func:`mesh_stiffness` (once per gear pair)."""
     stiff_cache: dict[tuple, Any] = {}
     tables = []
     for mg in mesh_list:
@@ -813,8 +899,13 @@ def _build(data: dict, source: str, **overrides) -> System:
             stiff_cache[key] = mesh_stiffness(ga, gb, internal=gb.internal, samples=samples)
         ms = stiff_cache[key]
         tables.append((np.asarray(ms.stiffness, float), float(ms.contact_ratio)))
+    return tables
 
-    # -- supports for the drive: a stiff coupling unless given
+
+def _with_drive(supports: list[Support], bodies: list[Body], input_body: int, drive_k_given: dict,
+                tables: list) -> list[Support]:
+    """The supports with the input's drive added: a stiff coupling
+    (:data:`DRIVE_STIFFNESS_FACTOR`) unless its stiffness is given."""
     kmax = max(float(np.mean(tb[0])) for tb in tables)
     sup2 = []
     for s in supports:
@@ -825,13 +916,13 @@ def _build(data: dict, source: str, **overrides) -> System:
                 kd = DRIVE_STIFFNESS_FACTOR * kmax * rb ** 2
             s = dataclasses.replace(s, ktheta=s.ktheta + kd)
         sup2.append(s)
-    supports = sup2
+    return sup2
 
-    proto = System(name=name, description=description, bodies=tuple(bodies), meshes=(), supports=tuple(supports),
-                   bearings=tuple(links), input_body=input_body, output_body=output_body, carrier_body=carrier,
-                   load_torque=load, speed_ratios=ratios, mesh_damping_ratio=zeta_mesh, source=source, raw=data)
 
-    # -- working flank from the static load (iterate: a mesh in tension takes the other flank)
+def _working_flanks(proto: System, mesh_list: list[dict], tables: list, backlash: float):
+    """The system with its meshes on the working flanks the static load
+    chooses, and the mean mesh forces (N): a mesh in tension takes the other
+    flank, iterated up to 4 times."""
     flank = [0] * len(mesh_list)
     for _ in range(4):
         meshes = tuple(_make_mesh(mg, tables[j], flank[j], backlash) for j, mg in enumerate(mesh_list))
@@ -843,35 +934,44 @@ def _build(data: dict, source: str, **overrides) -> System:
         if newf == flank:
             break
         flank = newf
-    # -- damping from the damping ratio on the mean stiffness (Kahraman & Singh 1991 style)
-    minv = 1.0 / np.diag(sysj.mass_matrix())
+    return sysj, forces
+
+
+def _mesh_damping(system: System, zeta_mesh: float) -> System:
+    """Mesh damping from the damping ratio on the mean stiffness and the
+    mesh's equivalent mass (Kahraman & Singh 1991 style)."""
+    minv = 1.0 / np.diag(system.mass_matrix())
     meshes = []
-    for j, m in enumerate(sysj.meshes):
-        p = sysj.mesh_projection(j)
+    for j, m in enumerate(system.meshes):
+        p = system.mesh_projection(j)
         m_eq = 1.0 / float(np.sum(p * p * minv))
         c = 2.0 * zeta_mesh * math.sqrt(m.mean_stiffness * m_eq)
         meshes.append(dataclasses.replace(m, damping=c))
-    sysj = dataclasses.replace(sysj, meshes=tuple(meshes))
-    # -- mesh phasing and the direction of travel through the stiffness table
-    sysj = _phase_meshes(sysj, forces)
-    # -- default directions of the planets' eccentricity (the paper's Fig. 5)
+    return dataclasses.replace(system, meshes=tuple(meshes))
+
+
+def _eccentricity_toward(root: Table, system: System) -> dict:
+    """The ``[eccentricity.toward]`` table: planet -> the member its
+    eccentricity points at by default (the paper's Fig. 5)."""
     toward = {}
-    if root.has("eccentricity"):
-        et = root.table("eccentricity")
-        et.check_keys({"toward"})
-        tt = et.table("toward")
-        for pname, target in tt.data.items():
-            if pname not in [b.name for b in bodies if b.kind == "planet"]:
-                raise ConfigError(tt.field(pname), target, "a planet name",
-                                  "planets: " + ", ".join(b.name for b in bodies if b.kind == "planet"))
-            tt.string(pname)
-            pi = sysj.body_index(pname)
-            ti = sysj.body_index(target) if target in [b.name for b in bodies] else -1
-            if not any({m.a, m.b} == {pi, ti} for m in sysj.meshes):
-                raise ConfigError(tt.field(pname), target, f"a member that {pname} meshes with",
-                                  "the eccentricity points along one of the planet's lines of action")
-            toward[pname] = target
-    return dataclasses.replace(sysj, eccentricity_toward=toward)
+    if not root.has("eccentricity"):
+        return toward
+    bodies = system.bodies
+    et = root.table("eccentricity")
+    et.check_keys({"toward"})
+    tt = et.table("toward")
+    for pname, target in tt.data.items():
+        if pname not in [b.name for b in bodies if b.kind == "planet"]:
+            raise ConfigError(tt.field(pname), target, "a planet name",
+                              "planets: " + ", ".join(b.name for b in bodies if b.kind == "planet"))
+        tt.string(pname)
+        pi = system.body_index(pname)
+        ti = system.body_index(target) if target in [b.name for b in bodies] else -1
+        if not any({m.a, m.b} == {pi, ti} for m in system.meshes):
+            raise ConfigError(tt.field(pname), target, f"a member that {pname} meshes with",
+                              "the eccentricity points along one of the planet's lines of action")
+        toward[pname] = target
+    return toward
 
 
 def _check_pair(pa: Body, pb: Body) -> None:
@@ -1041,42 +1141,28 @@ def _phase_meshes(system: System, forces: np.ndarray) -> System:
     already must give the same phase from either, or the set cannot be
     assembled.  Gears with no tooth count (lumped) get phase 0 everywhere.
     """
+    if any(getattr(b.gear, "teeth", None) is None for b in system.bodies if b.gear is not None):
+        return system
+    phase = _mesh_phases(system, forces)
+    out = []
+    for j, m in enumerate(system.meshes):
+        k = m.stiffness
+        # Orient the table: mesh_stiffness tabulates along the line of action
+        # from gear A's root toward its tip, the path when A drives.  When A is
+        # driven the contact runs the other way: mirror about the pitch point.
+        torque_a = -m.arm_a[0] * (forces[j] if forces[j] != 0 else 1.0)
+        a_drives = torque_a * _relative_rate(system, m.a) < 0
+        if not a_drives:
+            k = np.roll(k[::-1], 1)
+        out.append(dataclasses.replace(m, phase0=float(phase[j]), stiffness=k))
+    return dataclasses.replace(system, meshes=tuple(out))
+
+
+def _mesh_phases(system: System, forces: np.ndarray) -> list[float]:
+    """Each mesh's phase at t = 0 (see :func:`_phase_meshes`): orient the
+    gears one mesh at a time from the input member's gear outward."""
     bodies = system.bodies
     meshes = list(system.meshes)
-    if any(getattr(b.gear, "teeth", None) is None for b in bodies if b.gear is not None):
-        return system
-    ratios = system.speed_ratios
-    carrier = system.carrier_body
-
-    def rel_rate(i):
-        # rotation rate relative to the carrier frame (planet ratios are relative already)
-        return ratios[i] - (ratios[carrier] if bodies[i].kind == "central" else 0.0)
-
-    def flank_side(j, i):
-        """tau for gear i in mesh j: from the torque the mesh force puts on it."""
-        m = meshes[j]
-        torque = -m.arm_a[0] if i == m.a else m.arm_b[0]
-        f = forces[j] if abs(forces[j]) > 0 else 1.0
-        return -1.0 if torque * f > 0 else 1.0
-
-    def beta(gear):
-        return math.pi / (2.0 * gear.teeth)  # half tooth angle at the pitch circle (standard teeth)
-
-    def pitch_angle(j, i):
-        d = meshes[j].pitch_point - bodies[i].center
-        return math.atan2(d[1], d[0])
-
-    def phase_from(j, i, theta):
-        g = bodies[i].gear
-        s = 1.0 if rel_rate(i) >= 0 else -1.0
-        return (s * g.teeth * (theta - pitch_angle(j, i) + flank_side(j, i) * beta(g)) / (2 * math.pi)) % 1.0
-
-    def orient(j, i, phase):
-        """Theta_X at t = 0 that gives mesh j the phase ``phase`` on gear i."""
-        g = bodies[i].gear
-        s = 1.0 if rel_rate(i) >= 0 else -1.0
-        return s * phase * 2 * math.pi / g.teeth + pitch_angle(j, i) - flank_side(j, i) * beta(g)
-
     theta: dict[int, float] = {}
     phase = [None] * len(meshes)
     # start from the input member's gear, then sweep until all meshes are phased
@@ -1087,7 +1173,8 @@ def _phase_meshes(system: System, forces: np.ndarray) -> System:
         for j, m in enumerate(meshes):
             ia, ib = m.a, m.b
             if ia in theta and ib in theta:
-                pa, pb = phase_from(j, ia, theta[ia]), phase_from(j, ib, theta[ib])
+                pa = _phase_from(system, forces, j, ia, theta[ia])
+                pb = _phase_from(system, forces, j, ib, theta[ib])
                 d = (pa - pb + 0.5) % 1.0 - 0.5
                 if abs(d) > 1e-6:
                     raise ConfigError(f"mesh {m.name}", round(d, 6), "the same mesh phase from both gears (0)",
@@ -1099,8 +1186,8 @@ def _phase_meshes(system: System, forces: np.ndarray) -> System:
                     progress = True
             elif ia in theta or ib in theta:
                 known, other = (ia, ib) if ia in theta else (ib, ia)
-                ph = phase_from(j, known, theta[known])
-                theta[other] = orient(j, other, ph)
+                ph = _phase_from(system, forces, j, known, theta[known])
+                theta[other] = _orientation(system, forces, j, other, ph)
                 phase[j] = ph
                 progress = True
         if not progress:
@@ -1108,15 +1195,45 @@ def _phase_meshes(system: System, forces: np.ndarray) -> System:
     if any(p is None for p in phase):
         raise ConfigError("planet_sets", [m.name for j, m in enumerate(meshes) if phase[j] is None],
                           "meshes connected to the input member")
-    out = []
-    for j, m in enumerate(meshes):
-        k = m.stiffness
-        # Orient the table: mesh_stiffness tabulates along the line of action
-        # from gear A's root toward its tip, the path when A drives.  When A is
-        # driven the contact runs the other way: mirror about the pitch point.
-        torque_a = -m.arm_a[0] * (forces[j] if forces[j] != 0 else 1.0)
-        a_drives = torque_a * rel_rate(m.a) < 0
-        if not a_drives:
-            k = np.roll(k[::-1], 1)
-        out.append(dataclasses.replace(m, phase0=float(phase[j]), stiffness=k))
-    return dataclasses.replace(system, meshes=tuple(out))
+    return phase
+
+
+def _relative_rate(system: System, i: int) -> float:
+    """Speed ratio of body i relative to the carrier frame (planet ratios are relative already)."""
+    ratios = system.speed_ratios
+    return ratios[i] - (ratios[system.carrier_body] if system.bodies[i].kind == "central" else 0.0)
+
+
+def _flank_side(system: System, forces: np.ndarray, j: int, i: int) -> float:
+    """tau for gear i in mesh j: from the torque the mesh force puts on it."""
+    m = system.meshes[j]
+    torque = -m.arm_a[0] if i == m.a else m.arm_b[0]
+    f = forces[j] if abs(forces[j]) > 0 else 1.0
+    return -1.0 if torque * f > 0 else 1.0
+
+
+def _half_tooth_angle(gear) -> float:
+    """beta, the half tooth angle at the pitch circle (standard teeth), rad."""
+    return math.pi / (2.0 * gear.teeth)
+
+
+def _pitch_angle(system: System, j: int, i: int) -> float:
+    """phi_j, the angle of mesh j's pitch point seen from body i's centre, rad."""
+    d = system.meshes[j].pitch_point - system.bodies[i].center
+    return math.atan2(d[1], d[0])
+
+
+def _phase_from(system: System, forces: np.ndarray, j: int, i: int, theta: float) -> float:
+    """Phase of mesh j given Theta_X = ``theta`` of its gear i."""
+    g = system.bodies[i].gear
+    s = 1.0 if _relative_rate(system, i) >= 0 else -1.0
+    return (s * g.teeth * (theta - _pitch_angle(system, j, i) + _flank_side(system, forces, j, i)
+                           * _half_tooth_angle(g)) / (2 * math.pi)) % 1.0
+
+
+def _orientation(system: System, forces: np.ndarray, j: int, i: int, phase: float) -> float:
+    """Theta_X at t = 0 that gives mesh j the phase ``phase`` on gear i."""
+    g = system.bodies[i].gear
+    s = 1.0 if _relative_rate(system, i) >= 0 else -1.0
+    return (s * phase * 2 * math.pi / g.teeth + _pitch_angle(system, j, i)
+            - _flank_side(system, forces, j, i) * _half_tooth_angle(g))
