@@ -72,9 +72,24 @@ def pack_system(system: System, *, input_speed: float, load_torque: float | None
         the force, see ``tests/test_simulate.py``) instead of summing the
         elements at every evaluation.
     """
+    ecc, ph = _planet_excitation(system, eccentricity, phase)
+    speeds = system.speed_ratios * input_speed
+    omega_c = float(speeds[system.carrier_body])
+    pl_w = np.array([speeds[b] for b in system.planets])
+    meshes = _pack_meshes(system, input_speed, constant_stiffness)
+    bearings = _pack_bearings(system, speeds, bearing_tables)
+    sup_k, sup_c = _pack_supports(system)
+    f_const = external_load(system, input_speed, load_torque)
+    minv = 1.0 / np.diag(system.mass_matrix())
+    return Packed(minv=minv, omega_c=omega_c, **meshes, pl_e=ecc, pl_eps=ph, pl_w=pl_w, **bearings, sup_k=sup_k,
+                  sup_c=sup_c, f_const=f_const)
+
+
+def _planet_excitation(system: System, eccentricity: np.ndarray | None,
+                       phase: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The planets' eccentricities (m) and their angles (rad), checked: one per planet."""
     planets = system.planets
     npl = len(planets)
-    pl_index = {b: i for i, b in enumerate(planets)}
     ecc = np.zeros(npl) if eccentricity is None else np.asarray(eccentricity, float)
     if ecc.shape != (npl,):
         raise ConfigError("eccentricity", list(np.atleast_1d(ecc)), f"{npl} values, one per planet")
@@ -84,51 +99,59 @@ def pack_system(system: System, *, input_speed: float, load_torque: float | None
         ph = np.asarray(phase, float)
         if ph.shape != (npl,):
             raise ConfigError("phase", list(np.atleast_1d(ph)), f"{npl} values, one per planet")
-    speeds = system.speed_ratios * input_speed
-    omega_c = float(speeds[system.carrier_body])
-    pl_w = np.array([speeds[b] for b in planets])
+    return ecc, ph
 
+
+def _pack_meshes(system: System, input_speed: float, constant_stiffness: bool) -> dict[str, np.ndarray]:
+    """The ``mesh_*`` fields of :class:`Packed`: bodies, line-of-action
+    coefficients, stiffness tables, phases, frequencies, damping, backlash."""
+    pl_index = {b: i for i, b in enumerate(system.planets)}
     nm = len(system.meshes)
     ns = len(system.meshes[0].stiffness)
-    mesh_body = np.zeros((nm, 2), np.int64)
-    mesh_central = np.zeros((nm, 2), np.int64)
-    mesh_coef = np.zeros((nm, 2, 2, 3))
-    mesh_exc = -np.ones((nm, 2), np.int64)
-    mesh_n = np.zeros((nm, 2, 2))
-    mesh_table = np.zeros((nm, ns))
-    mesh_phase0 = np.zeros(nm)
-    mesh_freq = np.zeros(nm)
-    mesh_c = np.zeros(nm)
-    mesh_backlash = np.zeros(nm)
+    out = dict(mesh_body=np.zeros((nm, 2), np.int64), mesh_central=np.zeros((nm, 2), np.int64),
+               mesh_coef=np.zeros((nm, 2, 2, 3)), mesh_exc=-np.ones((nm, 2), np.int64), mesh_n=np.zeros((nm, 2, 2)),
+               mesh_table=np.zeros((nm, ns)), mesh_phase0=np.zeros(nm), mesh_freq=np.zeros(nm), mesh_c=np.zeros(nm),
+               mesh_backlash=np.zeros(nm))
     for j, m in enumerate(system.meshes):
         if len(m.stiffness) != ns:
             raise ConfigError("mesh_samples", len(m.stiffness), f"{ns} samples for every mesh")
         for side, body in ((_kernels.SIDE_A, m.a), (_kernels.SIDE_B, m.b)):
-            mesh_body[j, side] = body
+            out["mesh_body"][j, side] = body
             bd = system.bodies[body]
-            mesh_central[j, side] = 1 if bd.kind == "central" else 0
+            out["mesh_central"][j, side] = 1 if bd.kind == "central" else 0
             if bd.kind == "planet":
-                mesh_exc[j, side] = pl_index[body]
-            sign = 1.0 if side == _kernels.SIDE_A else -1.0
-            for fl in (_kernels.FLANK_WORK, _kernels.FLANK_BACK):
-                n = m.n[fl]
-                if bd.kind == "planet":
-                    er = np.array([math.cos(bd.angle), math.sin(bd.angle)])
-                    et = np.array([-math.sin(bd.angle), math.cos(bd.angle)])
-                    c0, c1 = sign * float(n @ er), sign * float(n @ et)
-                else:
-                    c0, c1 = sign * n[0], sign * n[1]
-                mesh_coef[j, fl, side, _kernels.MC_X] = c0
-                mesh_coef[j, fl, side, _kernels.MC_Y] = c1
-                arm = m.arm_a[fl] if side == _kernels.SIDE_A else -m.arm_b[fl]
-                mesh_coef[j, fl, side, _kernels.MC_ARM] = arm
-        mesh_n[j] = m.n
-        mesh_table[j] = m.mean_stiffness if constant_stiffness else m.stiffness
-        mesh_phase0[j] = m.phase0
-        mesh_freq[j] = system.mesh_frequency(j, input_speed)
-        mesh_c[j] = m.damping
-        mesh_backlash[j] = m.backlash
+                out["mesh_exc"][j, side] = pl_index[body]
+            _mesh_side_coefficients(out["mesh_coef"][j, :, side], m, side, bd)
+        out["mesh_n"][j] = m.n
+        out["mesh_table"][j] = m.mean_stiffness if constant_stiffness else m.stiffness
+        out["mesh_phase0"][j] = m.phase0
+        out["mesh_freq"][j] = system.mesh_frequency(j, input_speed)
+        out["mesh_c"][j] = m.damping
+        out["mesh_backlash"][j] = m.backlash
+    return out
 
+
+def _mesh_side_coefficients(coef: np.ndarray, m, side: int, bd) -> None:
+    """Fill ``coef`` (shape (2 flanks, 3)) with one side's projection of a
+    mesh's deflection: its x|zeta and y|eta coefficients and its moment arm."""
+    sign = 1.0 if side == _kernels.SIDE_A else -1.0
+    for fl in (_kernels.FLANK_WORK, _kernels.FLANK_BACK):
+        n = m.n[fl]
+        if bd.kind == "planet":
+            er = np.array([math.cos(bd.angle), math.sin(bd.angle)])
+            et = np.array([-math.sin(bd.angle), math.cos(bd.angle)])
+            c0, c1 = sign * float(n @ er), sign * float(n @ et)
+        else:
+            c0, c1 = sign * n[0], sign * n[1]
+        coef[fl, _kernels.MC_X] = c0
+        coef[fl, _kernels.MC_Y] = c1
+        arm = m.arm_a[fl] if side == _kernels.SIDE_A else -m.arm_b[fl]
+        coef[fl, _kernels.MC_ARM] = arm
+
+
+def _pack_bearings(system: System, speeds: np.ndarray, bearing_tables: bool) -> dict[str, np.ndarray]:
+    """The ``br_*`` fields of :class:`Packed`: each bearing's bodies, law,
+    cage speed and element angles, and the force tables they share."""
     nb = len(system.bearings)
     zmax = max([bl.bearing.n_elements for bl in system.bearings if bl.bearing is not None] + [1])
     br_int = np.zeros((nb, _kernels.BI_COLS), np.int64)
@@ -148,46 +171,65 @@ def pack_system(system: System, *, input_speed: float, load_torque: float | None
         br_real[j, _kernels.BR_PLANET_SIN] = math.sin(ang)
         br_real[j, _kernels.BR_PLANET_RADIUS] = rad
         if bl.bearing is not None:
-            rb = bl.bearing
-            from planetvib.sim._bearings import cage_speed
-            if pl is not None:
-                # inner ring on the pin (turns with the carrier frame), outer
-                # ring in the planet: relative speed = planet speed to carrier
-                wc = cage_speed(rb, inner_speed=0.0, outer_speed=float(speeds[bl.planet]))
-            else:
-                wc = cage_speed(rb, inner_speed=float(speeds[bl.inner]), outer_speed=0.0)
-            kind = _kernels.exponent_kind(rb.exponent)
-            key = (rb.n_elements, rb.clearance, rb.contact_stiffness, rb.exponent, math.cos(rb.contact_angle))
-            if bearing_tables and key not in table_of:
-                tab, h = _bearing_table(*key)
-                table_of[key] = (len(tables), h)
-                tables.append(tab)
-            ti, h = table_of.get(key, (-1, 0.0))
-            br_int[j, _kernels.BI_KIND] = kind
-            br_int[j, _kernels.BI_N_EL] = rb.n_elements
-            br_int[j, _kernels.BI_TABLE] = ti
-            br_real[j, _kernels.BR_K] = rb.contact_stiffness
-            br_real[j, _kernels.BR_EXPONENT] = rb.exponent
-            br_real[j, _kernels.BR_CLEARANCE] = rb.clearance
-            br_real[j, _kernels.BR_COS_ALPHA] = math.cos(rb.contact_angle)
-            br_real[j, _kernels.BR_DAMPING] = rb.damping
-            br_real[j, _kernels.BR_CAGE_SPEED] = wc
-            br_real[j, _kernels.BR_TABLE_STEP] = h
-            z = rb.n_elements
-            off = 2 * np.pi * np.arange(z) / z
-            br_cos[j, :z] = np.cos(off)
-            br_sin[j, :z] = np.sin(off)
+            _pack_rolling_bearing(br_int[j], br_real[j], br_cos[j], br_sin[j], bl, pl, speeds,
+                                  tables if bearing_tables else None, table_of)
         else:
-            br_int[j, _kernels.BI_KIND] = _kernels.KIND_LINEAR
-            br_int[j, _kernels.BI_N_EL] = 0
-            br_int[j, _kernels.BI_TABLE] = -1
-            br_real[j, _kernels.BR_K] = bl.k
-            br_real[j, _kernels.BR_EXPONENT] = 1.0
-            br_real[j, _kernels.BR_CLEARANCE] = 0.0
-            br_real[j, _kernels.BR_COS_ALPHA] = 1.0
-            br_real[j, _kernels.BR_DAMPING] = bl.c
-            br_real[j, _kernels.BR_CAGE_SPEED] = 0.0
-            br_real[j, _kernels.BR_TABLE_STEP] = 0.0
+            _pack_linear_bearing(br_int[j], br_real[j], bl)
+    return dict(br_int=br_int, br_real=br_real, br_cos=br_cos, br_sin=br_sin,
+                br_tab=np.array(tables) if tables else np.zeros((1, 2, 2, 2)))
+
+
+def _pack_rolling_bearing(bi: np.ndarray, br: np.ndarray, bcos: np.ndarray, bsin: np.ndarray, bl, pl,
+                          speeds: np.ndarray, tables: list | None, table_of: dict) -> None:
+    """Fill one rolling bearing's rows; its force table is added to ``tables``
+    (shared by identical bearings) unless ``tables`` is None."""
+    rb = bl.bearing
+    from planetvib.sim._bearings import cage_speed
+    if pl is not None:
+        # inner ring on the pin (turns with the carrier frame), outer
+        # ring in the planet: relative speed = planet speed to carrier
+        wc = cage_speed(rb, inner_speed=0.0, outer_speed=float(speeds[bl.planet]))
+    else:
+        wc = cage_speed(rb, inner_speed=float(speeds[bl.inner]), outer_speed=0.0)
+    kind = _kernels.exponent_kind(rb.exponent)
+    key = (rb.n_elements, rb.clearance, rb.contact_stiffness, rb.exponent, math.cos(rb.contact_angle))
+    if tables is not None and key not in table_of:
+        tab, h = _bearing_table(*key)
+        table_of[key] = (len(tables), h)
+        tables.append(tab)
+    ti, h = table_of.get(key, (-1, 0.0))
+    bi[_kernels.BI_KIND] = kind
+    bi[_kernels.BI_N_EL] = rb.n_elements
+    bi[_kernels.BI_TABLE] = ti
+    br[_kernels.BR_K] = rb.contact_stiffness
+    br[_kernels.BR_EXPONENT] = rb.exponent
+    br[_kernels.BR_CLEARANCE] = rb.clearance
+    br[_kernels.BR_COS_ALPHA] = math.cos(rb.contact_angle)
+    br[_kernels.BR_DAMPING] = rb.damping
+    br[_kernels.BR_CAGE_SPEED] = wc
+    br[_kernels.BR_TABLE_STEP] = h
+    z = rb.n_elements
+    off = 2 * np.pi * np.arange(z) / z
+    bcos[:z] = np.cos(off)
+    bsin[:z] = np.sin(off)
+
+
+def _pack_linear_bearing(bi: np.ndarray, br: np.ndarray, bl) -> None:
+    """Fill one linear bearing's rows (stiffness ``k``, damping ``c``)."""
+    bi[_kernels.BI_KIND] = _kernels.KIND_LINEAR
+    bi[_kernels.BI_N_EL] = 0
+    bi[_kernels.BI_TABLE] = -1
+    br[_kernels.BR_K] = bl.k
+    br[_kernels.BR_EXPONENT] = 1.0
+    br[_kernels.BR_CLEARANCE] = 0.0
+    br[_kernels.BR_COS_ALPHA] = 1.0
+    br[_kernels.BR_DAMPING] = bl.c
+    br[_kernels.BR_CAGE_SPEED] = 0.0
+    br[_kernels.BR_TABLE_STEP] = 0.0
+
+
+def _pack_supports(system: System) -> tuple[np.ndarray, np.ndarray]:
+    """Per-DOF support stiffness and damping to ground, shape (n_dof,) each."""
     n = system.n_dof
     sup_k = np.zeros(n)
     sup_c = np.zeros(n)
@@ -195,14 +237,7 @@ def pack_system(system: System, *, input_speed: float, load_torque: float | None
         i = 3 * s.body
         sup_k[i:i + 3] += (s.kx, s.ky, s.ktheta)
         sup_c[i:i + 3] += (s.cx, s.cy, s.ctheta)
-    f_const = external_load(system, input_speed, load_torque)
-    minv = 1.0 / np.diag(system.mass_matrix())
-    return Packed(minv=minv, omega_c=omega_c, mesh_body=mesh_body, mesh_central=mesh_central, mesh_coef=mesh_coef,
-                  mesh_exc=mesh_exc, mesh_n=mesh_n, mesh_table=mesh_table, mesh_phase0=mesh_phase0,
-                  mesh_freq=mesh_freq, mesh_c=mesh_c, mesh_backlash=mesh_backlash, pl_e=ecc, pl_eps=ph,
-                  pl_w=pl_w, br_int=br_int, br_real=br_real, br_cos=br_cos, br_sin=br_sin,
-                  br_tab=np.array(tables) if tables else np.zeros((1, 2, 2, 2)), sup_k=sup_k,
-                  sup_c=sup_c, f_const=f_const)
+    return sup_k, sup_c
 
 
 #: Deflection range beyond the clearance that the bearing force tables cover,
