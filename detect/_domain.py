@@ -74,8 +74,9 @@ left a file in domain.
   The model records the mesh order per input revolution (and the carrier
   and planet orders) its training labels give.  A file is out of domain
   when its measured speed (tachometer or input encoder) and its stated
-  speed (``--speed``, the label ``speed_rad_s``) disagree, when its
-  kinematic labels give another mesh order, or, when its signals are given
+  speed (``speed_rad_s`` as the reader was given it, else the recording's
+  label of that name) disagree, when its kinematic labels give another
+  mesh order, or, when its signals are given
   (``score_files(..., read_options=)``), when the mesh line and its
   sidebands do not sit in its spectrum where the model's kinematics and the
   file's speed put them (:func:`mesh_line_check`).  The tolerances and their
@@ -428,7 +429,7 @@ def _family_text(e: dict) -> str:
             f"features outside, {e['where']}: {shown})")
     if " mesh (amplitude)" in e["family"] and e["where"] == "below":
         text += (" - the mesh lines are weaker than in training at the orders the kinematics give: the mesh "
-                 "sits elsewhere (check --sample-rate, --speed, the preset) or the gear set is another")
+                 "sits elsewhere (check sample_rate, speed_rad_s, the preset) or the gear set is another")
     return text
 
 
@@ -619,13 +620,13 @@ def speed_check(speed_dom: dict | None, speed: float | None) -> tuple[bool, str 
         if abs(near - speed) > tol:
             details["check"] += (f"; between the trained speeds {', '.join(speed_text(v) for v in listed)} "
                                  f"rad/s, {speed_text(abs(near - speed))} rad/s from the nearest (how a model does "
-                                 "between its speeds: planetvib evaluate --leave-speed-out)")
+                                 "between its speeds: evaluate with leave_speed_out)")
     return True, None, details
 
 
 # ------------------------------------------------------------------ kinematics
-#: A file's measured speed (tachometer, input encoder) and its stated speed (``--speed``, the label
-#: ``speed_rad_s``) may differ by this fraction, or by the 99th percentile of the training rows'
+#: A file's measured speed (tachometer, input encoder) and its stated speed (``speed_rad_s`` as given,
+#: else the recording's label) may differ by this fraction, or by the 99th percentile of the training rows'
 #: differences if larger.  The same allowance as :data:`SPEED_TOLERANCE`, the drift of a real drive
 #: at the trained range's ends (an assumption, not a cited figure).
 SPEED_AGREEMENT = SPEED_TOLERANCE
@@ -766,7 +767,7 @@ def kinematics_card(kin: dict | None) -> dict:
         **(kin or {"sets": None}),
         "rules": {
             "speed_agreement": (f"the measured speed (input.speed_rad_s from a tachometer or input encoder) and "
-                                f"the stated one (speed_rad_s: --speed or the recording's label) agree within "
+                                f"the stated one (speed_rad_s as given, else the recording's speed label) agree within "
                                 f"{SPEED_AGREEMENT:.0%} (or the training rows' 99th percentile difference if "
                                 "larger): a wrong sample rate scales the measured speed, not the stated one"),
             "labels": (f"a file's labels mesh_hz and speed_rad_s give the model's mesh periods per input "
@@ -923,8 +924,8 @@ def _mesh_text(d: dict, source: str) -> str:
             f"{d['found_mesh_hz']:.1f} Hz, {s:.3f} times that (the mesh line and its sidebands match the "
             f"spectrum best there; where expected only {d['match_ratio']:.0%} as well, less than "
             f"{MESH_MATCH_FRAC:.0%}); at {speed_text(v)} rad/s the recording's sample rate would be "
-            f"{fs / s:.6g} Hz, not the {fs:.6g} Hz it was read with (check --sample-rate), or a speed of "
-            f"{speed_text(v * s)} rad/s would put it there (check --speed), or the gear set is another "
+            f"{fs / s:.6g} Hz, not the {fs:.6g} Hz it was read with (check sample_rate), or a speed of "
+            f"{speed_text(v * s)} rad/s would put it there (check speed_rad_s), or the gear set is another "
             "(check the preset)")
 
 
@@ -941,7 +942,7 @@ def _speed_agreement(measured: np.ndarray, stated: np.ndarray, kin: dict | None)
     tol = max(SPEED_AGREEMENT, (kin or {}).get("speed_agreement") or 0.0)
     d = {"measured_speed_rad_s": None if nominal else m, "stated_speed_rad_s": s, "tolerance": tol}
     if s is None or m is None or nominal:
-        why = ("no stated speed (--speed, the label speed_rad_s)" if s is None else
+        why = ("no stated speed (speed_rad_s as given, else the recording's speed label)" if s is None else
                "no measured speed" if m is None else
                "the file's input.speed_rad_s is its stated speed (no tachometer or input encoder measured it)")
         return None, f"speed agreement not checked: {why}", d
@@ -951,10 +952,10 @@ def _speed_agreement(measured: np.ndarray, stated: np.ndarray, kin: dict | None)
         return True, (f"measured speed {speed_text(m)} rad/s agrees with the stated {speed_text(s)} rad/s "
                       f"(within {tol:.0%})"), d
     return False, (f"the measured speed {speed_text(m)} rad/s (tachometer or input encoder) is {r:.3f} times "
-                   f"the stated {speed_text(s)} rad/s (--speed, or the recording's speed_rad_s label), more than "
+                   f"the stated {speed_text(s)} rad/s (speed_rad_s as given, else the recording's speed label), more than "
                    f"the {tol:.0%} they may differ: a sample rate given as {r:.3f} times the true one reads "
-                   f"every frequency, the tachometer's too, at {r:.3f} times its true value (check --sample-rate), "
-                   "or the stated speed is wrong (check --speed)"), d
+                   f"every frequency, the tachometer's too, at {r:.3f} times its true value (check sample_rate), "
+                   "or the stated speed is wrong (check speed_rad_s)"), d
 
 
 def _label_agreement(rows: pd.DataFrame, kin: dict) -> tuple[bool | None, str, dict]:

@@ -602,14 +602,9 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
     return rep
 
 
-def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow_window_split, random_state,
-              n_jobs, progress):
-    """The report (not yet JSON), the configuration it settled on, the seed split and its probabilities."""
-    X = finite_or_nan(p.X)
-    K = len(p.classes)
-    notes: list[str] = []
-    fewest, problem = _cv.grouping_problem(p.y, p.groups, p.classes)
-    rep: dict[str, Any] = {
+def _empty_report(p: Prepared, name, source, problem: str | None, notes: list[str]) -> dict[str, Any]:
+    """The report's keys, every figure None until a step fills it in."""
+    return {
         "classes": list(p.classes), "target": p.target, "target_source": p.target_source,
         "group_column": p.group_column, "n_rows": int(len(p.y)), "n_groups": int(p.n_groups),
         "model": name, "model_source": source, "grouped_possible": problem is None, "reason": problem,
@@ -620,71 +615,104 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
         "leaky_balanced_accuracy": None, "leaky_macro_f1": None, "leaky_splitter": None, "leaky": False,
         "leaky_overstatement": None, "notes": notes,
     }
-    oof = None
+
+
+def _warned_folds(p: Prepared, *, n_splits, random_state) -> list:
+    """The grouped folds, their warnings (fewer splits than asked) told at the caller of :func:`evaluate`."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        folds = _cv.grouped_folds(p.y, p.groups, n_splits=n_splits, random_state=random_state, classes=p.classes)
+    for w in caught:
+        # this function, _grouped, _evaluate, evaluate: the fifth frame is evaluate's caller
+        warnings.warn(str(w.message), stacklevel=5)
+    return folds
+
+
+def _best_of_candidates(p: Prepared, folds, rep: dict, *, k_sel, random_state, n_jobs, progress):
+    """``"auto"``: the candidates compared on the grouped folds; the best and its out-of-fold probabilities."""
+    comp = compare_candidates(p, CANDIDATES, folds, feature_select=k_sel, random_state=random_state,
+                              n_jobs=n_jobs, progress=progress)
+    name = best_candidate(comp["figures"])
+    est = make_candidate(name, p, feature_select=k_sel, random_state=random_state)
+    rep["candidates"] = {n: f.get("balanced_accuracy_mean") for n, f in comp["figures"].items()}
+    rep["model"] = name
+    rep["model_source"] = ("auto: the best of " + ", ".join(CANDIDATES) + " on these same folds, so its "
+                           "figure is slightly optimistic; name a model for an unbiased figure")
+    return est, comp["oof"][name]
+
+
+def _grouped_mae(p: Prepared, reg_est, X, folds, *, n_jobs) -> float | None:
+    """The regressor's out-of-fold mean absolute error (µm) on the grouped folds, None without a target."""
+    ecc = _regression_target(p)
+    reg_target = _cv.regression_target(reg_est, p) if reg_est is not None else None
+    if ecc is None or reg_target is None:
+        return None
+    rp = _cv.oof_regression(reg_est, X, reg_target, folds, n_jobs=n_jobs)
+    ok = np.isfinite(rp) & np.isfinite(ecc)
+    return float(np.mean(np.abs(rp[ok] - ecc[ok]))) if ok.any() else None
+
+
+def _grouped(p: Prepared, est, reg_est, X, rep: dict, *, k_sel, n_splits, random_state, n_jobs, progress):
+    """The headline figures from the grouped folds' out-of-fold predictions; returns the estimator scored."""
+    folds = _warned_folds(p, n_splits=n_splits, random_state=random_state)
+    if est is None:   # "auto": compare, keep the best, reuse its out-of-fold predictions
+        est, oof = _best_of_candidates(p, folds, rep, k_sel=k_sel, random_state=random_state, n_jobs=n_jobs,
+                                       progress=progress)
+    else:
+        oof = _cv.oof_proba(est, X, _cv.fit_target(est, p), folds, len(p.classes), n_jobs=n_jobs)
+    pred = oof.argmax(axis=1)
+    rep.update(_cv.full_report(p.y, pred, p.classes))
+    rep["per_file"] = _cv.file_report(p.y, oof, p.groups, p.classes)
+    rep["per_level"] = _per_level(p, oof)
+    rep["balanced_accuracy_folds"] = _cv.fold_scores(p.y, pred, folds)
+    rep["splitter"] = _splitter_text(len(folds), p.group_column, random_state)
+    rep["n_splits"] = len(folds)
+    rep["notes"].append("balanced_accuracy, macro_f1, per_class and confusion_matrix pool the out-of-fold "
+                        "predictions of all folds; balanced_accuracy_folds gives each fold's figure")
+    rep["mae_um"] = _grouped_mae(p, reg_est, X, folds, n_jobs=n_jobs)
+    rep["snr_column"], rep["snr_curve"] = _snr_curve(p, pred)
+    if progress:
+        print(f"[planetvib evaluate] {rep['model']}: grouped balanced accuracy {rep['balanced_accuracy']:.3f}",
+              file=sys.stderr, flush=True)
+    return est
+
+
+def _leaky(p: Prepared, est, X, rep: dict, *, n_splits, random_state, n_jobs) -> None:
+    """The window-random figure beside the grouped one: what a leaky split would claim."""
+    wf = _cv.window_folds(p.y, n_splits=n_splits, random_state=random_state)
+    lp = _cv.oof_proba(est, X, _cv.fit_target(est, p), wf, len(p.classes), n_jobs=n_jobs).argmax(axis=1)
+    s = _cv.scores(p.y, lp)
+    rep.update({"leaky_balanced_accuracy": s["balanced_accuracy"], "leaky_macro_f1": s["macro_f1"],
+                "leaky": True,
+                "leaky_splitter": (f"StratifiedKFold(n_splits={len(wf)}, shuffle=True, random_state="
+                                   f"{random_state}) over windows: LEAKY, windows of one run in both the "
+                                   "training and the test rows")})
+    if rep["balanced_accuracy"] is not None:
+        rep["leaky_overstatement"] = s["balanced_accuracy"] - rep["balanced_accuracy"]
+    rep["notes"].append("the leaky figure lets the model recognise runs it trained on: it overstates what the "
+                        "model does on a new run")
+
+
+def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow_window_split, random_state,
+              n_jobs, progress):
+    """The report (not yet JSON), the configuration it settled on, the seed split and its probabilities."""
+    X = finite_or_nan(p.X)
+    notes: list[str] = []
+    _, problem = _cv.grouping_problem(p.y, p.groups, p.classes)
+    rep = _empty_report(p, name, source, problem, notes)
     if problem is None:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            folds = _cv.grouped_folds(p.y, p.groups, n_splits=n_splits, random_state=random_state,
-                                      classes=p.classes)
-        for w in caught:
-            warnings.warn(str(w.message), stacklevel=3)
-        if est is None:   # "auto": compare, keep the best, reuse its out-of-fold predictions
-            comp = compare_candidates(p, CANDIDATES, folds, feature_select=k_sel, random_state=random_state,
-                                      n_jobs=n_jobs, progress=progress)
-            name = best_candidate(comp["figures"])
-            est = make_candidate(name, p, feature_select=k_sel, random_state=random_state)
-            oof = comp["oof"][name]
-            rep["candidates"] = {n: f.get("balanced_accuracy_mean") for n, f in comp["figures"].items()}
-            rep["model"] = name
-            rep["model_source"] = ("auto: the best of " + ", ".join(CANDIDATES) + " on these same folds, so its "
-                                   "figure is slightly optimistic; name a model for an unbiased figure")
-        else:
-            oof = _cv.oof_proba(est, X, _cv.fit_target(est, p), folds, K, n_jobs=n_jobs)
-        pred = oof.argmax(axis=1)
-        rep.update(_cv.full_report(p.y, pred, p.classes))
-        rep["per_file"] = _cv.file_report(p.y, oof, p.groups, p.classes)
-        rep["per_level"] = _per_level(p, oof)
-        rep["balanced_accuracy_folds"] = _cv.fold_scores(p.y, pred, folds)
-        rep["splitter"] = _splitter_text(len(folds), p.group_column, random_state)
-        rep["n_splits"] = len(folds)
-        notes.append("balanced_accuracy, macro_f1, per_class and confusion_matrix pool the out-of-fold "
-                     "predictions of all folds; balanced_accuracy_folds gives each fold's figure")
-        ecc = _regression_target(p)
-        reg_target = _cv.regression_target(reg_est, p) if reg_est is not None else None
-        if ecc is not None and reg_target is not None:
-            rp = _cv.oof_regression(reg_est, X, reg_target, folds, n_jobs=n_jobs)
-            ok = np.isfinite(rp) & np.isfinite(ecc)
-            if ok.any():
-                rep["mae_um"] = float(np.mean(np.abs(rp[ok] - ecc[ok])))
-        rep["snr_column"], rep["snr_curve"] = _snr_curve(p, pred)
-        if progress:
-            print(f"[planetvib evaluate] {rep['model']}: grouped balanced accuracy {rep['balanced_accuracy']:.3f}",
-                  file=sys.stderr, flush=True)
+        est = _grouped(p, est, reg_est, X, rep, k_sel=k_sel, n_splits=n_splits, random_state=random_state,
+                       n_jobs=n_jobs, progress=progress)
     else:
         if est is None:
-            name = DEFAULT_MODEL
-            est = make_classifier(name, feature_select=k_sel, random_state=random_state)
-            rep["model"] = name
+            est = make_classifier(DEFAULT_MODEL, feature_select=k_sel, random_state=random_state)
+            rep["model"] = DEFAULT_MODEL
             rep["model_source"] = f"default ({DEFAULT_MODEL}): the candidates cannot be compared without grouped folds"
         notes.append("no headline figure: " + problem)
-
     if problem is None or allow_window_split:
-        wf = _cv.window_folds(p.y, n_splits=n_splits, random_state=random_state)
-        lp = _cv.oof_proba(est, X, _cv.fit_target(est, p), wf, K, n_jobs=n_jobs).argmax(axis=1)
-        s = _cv.scores(p.y, lp)
-        rep.update({"leaky_balanced_accuracy": s["balanced_accuracy"], "leaky_macro_f1": s["macro_f1"],
-                    "leaky": True,
-                    "leaky_splitter": (f"StratifiedKFold(n_splits={len(wf)}, shuffle=True, random_state="
-                                       f"{random_state}) over windows: LEAKY, windows of one run in both the "
-                                       "training and the test rows")})
-        if rep["balanced_accuracy"] is not None:
-            rep["leaky_overstatement"] = s["balanced_accuracy"] - rep["balanced_accuracy"]
-        notes.append("the leaky figure lets the model recognise runs it trained on: it overstates what the "
-                     "model does on a new run")
+        _leaky(p, est, X, rep, n_splits=n_splits, random_state=random_state, n_jobs=n_jobs)
     else:
-        notes.append("a window-random figure is available with allow_window_split=True (--allow-window-split); "
-                     "it would be leaky")
-
+        notes.append("a window-random figure is available with allow_window_split; it would be leaky")
     split = _seed_split(p)
     rep["held_out_seeds"], seed_proba = _held_out_seeds(p, est, X, split, n_jobs=n_jobs)
     rep["cross_speed"] = _cross_speed(p, est, X, n_jobs=n_jobs, notes=notes)

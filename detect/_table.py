@@ -1,8 +1,8 @@
 """From a feature table to the arrays a classifier needs.
 
-The feature table is the contract of DESIGN.md ("Feature table"): one row
-per analysis window, label columns, and feature columns named
-``<channel>.<feature>``.  The rule that tells them apart is
+The feature table is the contract of ``docs/design.md``, section 2.6
+"Feature table": one row per analysis window, label columns, and feature
+columns named ``<channel>.<feature>``.  The rule that tells them apart is
 :data:`FEATURE_RULE`; it lives once in :mod:`planetvib.vocab`, where the
 feature extraction names its label columns by it too
 (:func:`planetvib.vocab.label_column`), so that extraction, training and

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from planetvib.cli._flags import cli_text
 from planetvib.data import Recording, read_recording
 from planetvib.detect import TrainedModel, train
 from planetvib.detect._domain import (DomainRules, MESH_MATCH_FRAC, feature_family, model_importance)
@@ -105,10 +106,15 @@ def test_a_recording_read_at_0_8_times_its_rate_is_out_of_domain_and_told_where_
                              "(46.67 mesh periods per input revolution at 121 rad/s, the stated speed), found at 7")
     found = float(re.search(r"found at ([\d.]+) Hz", reason).group(1))
     assert found == pytest.approx(0.8 * 898.7, rel=0.01)
+    # the library names the reading options by their API fields; score prints them as its flags
     true_rate = float(re.search(r"sample rate would be ([\d.]+) Hz, not the 20480 Hz it was read with "
-                                r"\(check --sample-rate\)", reason).group(1))
+                                r"\(check sample_rate\)", reason).group(1))
     assert true_rate == pytest.approx(FS, rel=0.01)
-    assert re.search(r"or a speed of 9[67](\.\d)? rad/s would put it there \(check --speed\)", reason)
+    assert re.search(r"or a speed of 9[67](\.\d)? rad/s would put it there \(check speed_rad_s\)", reason)
+    assert "--" not in reason
+    printed = cli_text(reason, "score")
+    assert "20480 Hz it was read with (check --sample-rate)" in printed
+    assert re.search(r"would put it there \(check --speed\)", printed)
 
 
 def test_a_tachometer_read_at_0_8_times_its_rate_disagrees_with_the_stated_speed(sim_model, held_out):
@@ -119,7 +125,8 @@ def test_a_tachometer_read_at_0_8_times_its_rate_disagrees_with_the_stated_speed
     assert ("the measured speed 96.8 rad/s (tachometer or input encoder) is 0.800 times the stated 121 rad/s"
             in r["domain_reason"])
     assert "a sample rate given as 0.800 times the true one" in r["domain_reason"]
-    assert "check --sample-rate" in r["domain_reason"]
+    assert "(check sample_rate)" in r["domain_reason"] and "(check speed_rad_s)" in r["domain_reason"]
+    assert "(check --sample-rate)" in cli_text(r["domain_reason"], "score")
 
 
 @pytest.mark.parametrize("tacho", [False, True])
