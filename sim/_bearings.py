@@ -236,6 +236,20 @@ class RollingBearing:
     ------
     ConfigError
         A field is out of its range; the message names it.
+
+    Examples
+    --------
+    A lumped roller bearing (12 rollers, K_n = 1e9 N/m**(10/9), 10 µm
+    clearance) under a radial load of 1 kN: the inner ring crosses the
+    clearance, then the rollers deflect.
+
+    >>> from planetvib.sim import RollingBearing
+    >>> from planetvib.sim._bearings import static_deflection
+    >>> rb = RollingBearing(kind="roller", n_elements=12, pitch_diameter=0.05, element_diameter=0.008,
+    ...                     clearance=10e-6, contact_stiffness=1e9, exponent=10 / 9)
+    >>> ex, ey = static_deflection(rb, 1000.0, 0.0)
+    >>> print(f"{ex * 1e6:.3f} µm along the load, {abs(ey) * 1e6:.3f} µm across it")
+    12.665 µm along the load, 0.000 µm across it
     """
 
     kind: str
@@ -355,6 +369,21 @@ def roller_bearing(*, n_rollers: int, pitch_diameter: float, roller_diameter: fl
     -------
     RollingBearing
         ``kind="roller"``, ``exponent=10/9``, ``contact_angle=0``.
+
+    Examples
+    --------
+    The long planets' bearing of the paper (Table 1: 50 rollers of 2.6 mm on
+    a 40.57 mm pitch circle, 50 µm clearance), its contact constant and its
+    mean radial stiffness at 1 kN:
+
+    >>> from planetvib.sim import roller_bearing
+    >>> from planetvib.sim._bearings import mean_radial_stiffness
+    >>> crb = roller_bearing(n_rollers=50, pitch_diameter=40.57e-3, roller_diameter=2.6e-3,
+    ...                      roller_length=15e-3, clearance=50e-6, damping=500.0)
+    >>> round(crb.contact_stiffness / 1e8, 3), round(crb.exponent, 4)
+    (8.924, 1.1111)
+    >>> round(float(mean_radial_stiffness(crb, 1000.0)) / 1e8, 3)   # 1e8 N/m
+    9.047
 
     Notes
     -----
@@ -480,6 +509,28 @@ def ball_bearing(*, n_balls: int, pitch_diameter: float, ball_diameter: float,
         6.238 mm outer groove for a 13 mm ball, for one; see the module notes
         for the value planetvib uses instead), or another argument is out of
         range.
+
+    Examples
+    --------
+    The sun's angular-contact bearing of the paper (Table 1: 20 balls of
+    13 mm, 25 deg), with the outer groove read as 6.762 mm:
+
+    >>> import math
+    >>> from planetvib.sim import ball_bearing
+    >>> acb = ball_bearing(n_balls=20, pitch_diameter=170.034e-3, ball_diameter=13e-3,
+    ...                    inner_groove_radius=6.612e-3, outer_groove_radius=6.762e-3,
+    ...                    contact_angle=math.radians(25.0), clearance=0.0, damping=500.0)
+    >>> acb.kind, acb.exponent, round(acb.contact_stiffness / 1e9, 3)
+    ('ball', 1.5, 13.639)
+
+    The 6.238 mm the paper prints is tighter than the ball:
+
+    >>> ball_bearing(n_balls=20, pitch_diameter=170.034e-3, ball_diameter=13e-3,
+    ...              inner_groove_radius=6.612e-3, outer_groove_radius=6.238e-3,
+    ...              contact_angle=math.radians(25.0), clearance=0.0, damping=500.0)
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: outer_groove_radius: got 0.006238, expected a groove radius > ball radius ...
 
     Notes
     -----

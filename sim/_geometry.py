@@ -170,6 +170,18 @@ class Gear:
     ``rho* = (h_f* - h_a*) / (1 - sin a)`` (0.38 for the ISO 53 rack); the
     rounding only enters the root angle used by the fillet-foundation term of
     :mod:`planetvib.sim._stiffness`.
+
+    Examples
+    --------
+    The sun of the paper's compound set (30 teeth, module 2.5 mm, 20 mm face
+    width), SI in and out:
+
+    >>> from planetvib.sim import Gear
+    >>> sun = Gear(teeth=30, module=2.5e-3, face_width=20e-3, name="sun")
+    >>> round(sun.pitch_radius * 1e3, 3), round(sun.base_radius * 1e3, 3), round(sun.tip_radius * 1e3, 3)
+    (37.5, 35.238, 40.0)
+    >>> round(sun.mass, 3)
+    0.548
     """
 
     teeth: int
@@ -597,6 +609,18 @@ def centre_distance(g1: Gear, g2: Gear) -> float:
     -------
     float
         Centre distance, m.
+
+    Examples
+    --------
+    A planet of the paper's set sits at the same centre distance from the
+    sun (30 teeth) and from ring 1 (84 teeth):
+
+    >>> from planetvib.sim import Gear, centre_distance
+    >>> sun = Gear(teeth=30, module=2.5e-3, face_width=20e-3)
+    >>> planet = Gear(teeth=27, module=2.5e-3, face_width=20e-3)
+    >>> ring = Gear(teeth=84, module=2.5e-3, face_width=20e-3, internal=True)
+    >>> round(centre_distance(sun, planet) * 1e3, 3), round(centre_distance(planet, ring) * 1e3, 3)
+    (71.25, 71.25)
     """
     internal = _pair_kind(g1, g2)
     a0 = g2.pitch_radius - g1.pitch_radius if internal else g1.pitch_radius + g2.pitch_radius
@@ -673,6 +697,15 @@ def contact_ratio(g1: Gear, g2: Gear, centre_distance: float | None = None) -> f
     -------
     float
         Contact ratio (dimensionless); > 1 for a working pair.
+
+    Examples
+    --------
+    >>> from planetvib.sim import Gear, contact_ratio
+    >>> sun = Gear(teeth=30, module=2.5e-3, face_width=20e-3)
+    >>> planet = Gear(teeth=27, module=2.5e-3, face_width=20e-3)
+    >>> ring = Gear(teeth=84, module=2.5e-3, face_width=20e-3, internal=True)
+    >>> round(contact_ratio(sun, planet), 3), round(contact_ratio(planet, ring), 3)
+    (1.642, 1.919)
     """
     return line_of_action(g1, g2, centre_distance).contact_ratio
 
@@ -720,6 +753,24 @@ def check_mesh(g1: Gear, g2: Gear, centre_distance: float | None = None) -> Line
     -------
     LineOfAction
         The validated path of contact.
+
+    Examples
+    --------
+    >>> from planetvib.sim import Gear, check_mesh
+    >>> sun = Gear(teeth=30, module=2.5e-3, face_width=20e-3)
+    >>> planet = Gear(teeth=27, module=2.5e-3, face_width=20e-3)
+    >>> loa = check_mesh(sun, planet)
+    >>> round(loa.contact_ratio, 3), round(loa.base_pitch * 1e3, 3), round(loa.length * 1e3, 3)
+    (1.642, 7.38, 12.115)
+
+    A ring only six teeth larger than its planet fouls it (trochoid
+    interference):
+
+    >>> check_mesh(Gear(teeth=78, module=2.5e-3, face_width=20e-3),
+    ...            Gear(teeth=84, module=2.5e-3, face_width=20e-3, internal=True))
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: teeth: got (78, 84), expected an internal pair free of trochoid interference ...
     """
     return _check_mesh(g1, g2, centre_distance, stacklevel=3)
 

@@ -98,6 +98,20 @@ def sainsot_coefficients(hfi, theta_f) -> dict:
     dict
         ``{"L": ..., "M": ..., "P": ..., "Q": ...}``, dimensionless, floats or
         arrays of the broadcast shape.
+
+    Examples
+    --------
+    The coefficients for the long planet of the paper's set (27 teeth, module
+    2.5 mm, bore 21.585 mm):
+
+    >>> from planetvib.sim import Gear, sainsot_coefficients
+    >>> planet = Gear(teeth=27, module=2.5e-3, face_width=20e-3, rim_radius=21.585e-3)
+    >>> hfi = planet.root_radius / planet.effective_rim_radius
+    >>> round(hfi, 4), round(planet.root_half_angle, 4)
+    (1.4188, 0.1116)
+    >>> c = sainsot_coefficients(hfi, planet.root_half_angle)
+    >>> {k: round(v, 3) for k, v in c.items()}
+    {'L': 6.874, 'M': 1.049, 'P': 2.145, 'Q': 0.56}
     """
     h = np.asarray(hfi, dtype=float)
     th = np.asarray(theta_f, dtype=float)
@@ -410,6 +424,19 @@ class MeshStiffness:
         Base pitch, m.
     line_of_action : LineOfAction
         The path of contact (positions from T1).
+
+    Examples
+    --------
+    >>> from planetvib.sim import Gear, mesh_stiffness
+    >>> sun = Gear(teeth=30, module=2.5e-3, face_width=20e-3)
+    >>> planet = Gear(teeth=27, module=2.5e-3, face_width=20e-3, rim_radius=21.585e-3)
+    >>> ms = mesh_stiffness(sun, planet)
+    >>> ms.phase[:3], round(ms.period_angle1, 5)
+    (array([0.        , 0.00390625, 0.0078125 ]), 0.20944)
+    >>> int(ms.pairs[0]), round(ms.at(0.0) / 1e8, 3)        # one pair at the pitch point
+    (1, 3.036)
+    >>> int(ms.pairs[128]), round(ms.at(0.5) / 1e8, 3)      # half a base pitch later, two pairs
+    (2, 5.244)
     """
 
     phase: np.ndarray
@@ -498,6 +525,19 @@ def mesh_stiffness(gear1: Gear, gear2: Gear, *, internal: bool | None = None,
         The gears do not form a valid mesh (see
         :func:`~planetvib.sim._geometry.check_mesh`), or an argument is out of
         range.
+
+    Examples
+    --------
+    The sun-planet mesh of the paper's compound set, in 1e8 N/m:
+
+    >>> from planetvib.sim import Gear, mesh_stiffness
+    >>> sun = Gear(teeth=30, module=2.5e-3, face_width=20e-3)
+    >>> planet = Gear(teeth=27, module=2.5e-3, face_width=20e-3, rim_radius=21.585e-3)
+    >>> ms = mesh_stiffness(sun, planet)
+    >>> round(ms.mean / 1e8, 3), round(ms.minimum / 1e8, 3), round(ms.maximum / 1e8, 3)
+    (4.393, 2.98, 5.244)
+    >>> round(ms.contact_ratio, 3), sorted(set(ms.pairs.tolist()))
+    (1.642, [1, 2])
     """
     if internal is not None and bool(internal) != bool(getattr(gear2, "internal", False)):
         raise ConfigError("internal", internal,
