@@ -26,9 +26,10 @@ model can form and a flexible one would need many more runs to learn, is
 computed, not learned.  The severity class is the bin of ``Ê``
 (:class:`PatternClassifier`).
 
-How it was chosen: on the feature table of ``planetvib generate
---eccentricities-um 0:80:10 --speeds 121,378 --seeds 16 --snr-db 20
---duration 2`` (288 runs, random phases), with both sensor sets, scored per
+How it was chosen: on the feature table of the dataset
+``DatasetSpec(eccentricities_um=(0, 10, ..., 80), speeds_rad_s=(121, 378),
+seeds=16, snr_db=(20,), duration_s=2)`` (288 runs, random phases,
+:func:`planetvib.data.generate_dataset`), with both sensor sets, scored per
 window on held-out dataset seeds (``GroupKFold(5)`` over ``dataset_seed``),
 at 121 / 378 rad/s, by a design script outside the package: the RBF SVM
 gave 0.897 / 0.913; a ridge on the eccentricity directly 0.932 / 0.970 (MAE
@@ -36,8 +37,8 @@ gave 0.897 / 0.913; a ridge on the eccentricity directly 0.932 / 0.970 (MAE
 parts per set here 0.957 / 0.973 (MAE 2.45 µm).  The split between the two
 sequential patterns of a set is what the sideband amplitudes (magnitudes of
 sums) do not determine; their sum they do.  Reproducible with the package
-itself, on the same command with ``--seeds 32`` (576 runs):
-``planetvib evaluate FEATURES --model patterns`` gives 0.967 / 0.985 per
+itself, on the same dataset with ``seeds=32`` (576 runs):
+``evaluate(table, model="patterns")`` gives 0.967 / 0.985 per
 window (0.979 / 0.987 per file), MAE 2.09 µm, with both sensor sets on
 held-out seeds.
 
@@ -167,6 +168,24 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
     ----------
     alphas : tuple of float
         Ridge penalties tried per part (generalised cross-validation).
+
+    Examples
+    --------
+    One planet set: an in-phase and a sequential part (µm, already scaled
+    by ``1 / sqrt(n_planets)``), each seen by one feature, and a feature
+    that sees neither:
+
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> parts = rng.uniform(0.0, 20.0, size=(60, 2))
+    >>> X = np.column_stack([parts, rng.normal(size=60)]) + rng.normal(0.0, 0.1, (60, 3))
+    >>> reg = PatternRegressor().fit(X, parts)
+    >>> reg.predict(X[:3]).round(2).tolist()                  # the root-sum-square of the parts' estimates
+    [13.67, 0.82, 24.48]
+    >>> np.hypot(parts[:3, 0], parts[:3, 1]).round(2).tolist()   # the true one
+    [13.83, 0.88, 24.45]
+    >>> reg.predict_parts(X[:1]).round(2).tolist()
+    [[12.56, 5.39]]
     """
 
     def __init__(self, alphas=ALPHAS):
@@ -222,6 +241,26 @@ class PatternClassifier(ClassifierMixin, BaseEstimator):
         classes before the ridge.
     alphas : tuple of float
         Ridge penalties tried per part.
+
+    Examples
+    --------
+    Two classes split at 15 µm (:func:`class_edges` gives the intervals of
+    a :class:`~planetvib.labels.SeverityBins`), learned from the parts of
+    one planet set as in :class:`PatternRegressor`:
+
+    >>> import math
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> parts = rng.uniform(0.0, 20.0, size=(60, 2))
+    >>> X = np.column_stack([parts, rng.normal(size=60)]) + rng.normal(0.0, 0.1, (60, 3))
+    >>> ecc = np.hypot(parts[:, 0], parts[:, 1])                 # the label eccentricity_um
+    >>> codes = (ecc >= 15.0).astype(int)
+    >>> clf = PatternClassifier(class_edges_um=((-math.inf, 15.0), (15.0, math.inf)))
+    >>> clf = clf.fit(X, np.column_stack([codes, ecc, parts]))
+    >>> clf.predict(X[:5]).tolist(), codes[:5].tolist()
+    ([0, 0, 1, 1, 1], [0, 0, 1, 1, 1])
+    >>> clf.estimate_um(X[:1]).round(2).tolist(), clf.predict_proba(X[:1]).round(3).tolist()
+    ([13.67], [[0.996, 0.004]])
     """
 
     def __init__(self, class_edges_um=(), feature_select=None, alphas=ALPHAS):

@@ -251,7 +251,28 @@ def describe_encoder(member: str) -> dict:
 
 
 def sensor_text(d: Mapping) -> str:
-    """``"tangential acceleration, m/s^2, ring 2 rim at 0 deg"``: a description of :func:`describe_channel` in words."""
+    """``"tangential acceleration, m/s^2, ring 2 rim at 0 deg"``: a description of :func:`describe_channel` in words.
+
+    Parameters
+    ----------
+    d : mapping
+        A description with ``quantity``, ``unit`` and ``place``
+        (:func:`describe_channel`, :func:`describe_encoder`, or an entry of
+        a model card's ``sensor_needs``).
+
+    Returns
+    -------
+    str
+        Quantity, unit and place; for a channel planetvib does not know
+        (quantity :data:`UNKNOWN`), the unit alone.
+
+    Examples
+    --------
+    >>> sensor_text(describe_channel("ring2.tan0"))
+    'tangential acceleration, m/s^2, ring 2 rim at 0 deg'
+    >>> sensor_text({"name": "a1", "quantity": "unknown", "unit": "as recorded", "place": "unknown"})
+    'quantity unknown, unit as recorded'
+    """
     if d.get("quantity") == UNKNOWN:
         return f"quantity unknown, unit {d.get('unit', AS_RECORDED)}"
     return f"{d['quantity']}, {d['unit']}, {d['place']}"
@@ -384,6 +405,23 @@ class MissingSensorsError(ModelError):
         The file's columns, when the caller read them (:meth:`with_columns`):
         the columns the message offers to map.  None: the table's channels
         that the model does not use.
+
+    Examples
+    --------
+    A table extracted from a file without shaft encoders, for a model that
+    uses both kinds of sensor (:func:`missing_features_error` builds the
+    error; :meth:`planetvib.detect.TrainedModel.predict` raises it):
+
+    >>> import pandas as pd
+    >>> table = pd.DataFrame({"file": ["rig.csv"] * 2, "ring2.tan0.rms": [0.8, 0.9]})
+    >>> err = missing_features_error(["ring2.tan0.rms", "enc.sun.ias.rms", "te.ring1-sun.c1"], table)
+    >>> err.missing_of("encoders"), err.lacking["encoders"]["absent"]
+    (['enc.sun.ias.rms', 'te.ring1-sun.c1'], ['sun', 'ring1'])
+    >>> print(err)
+    the feature table lacks 2 of the model's 3 features: the model needs the encoders sun, ring1 (edge times of
+    an incremental encoder on each of those members; features enc.sun.*, te.ring1-sun.*); the file has none:
+    map them with encoders={NAME: COLUMN} and encoder_lines=N for the edge-time columns (s) of a CSV file or
+    joints={JOINT: MEMBER} for the joint angles of a ROS 2 JointState bag
     """
 
     def __init__(self, *, missing: list[str], n_model: int, needs: dict, lacking: dict, n_files: int | None):
@@ -402,13 +440,17 @@ class MissingSensorsError(ModelError):
         return self
 
     def with_flags(self, flags: Mapping[str, str] | None) -> str:
-        """The message, naming the reader options by ``flags`` (API field -> command-line flag) where given.
+        """The message, naming the reader options as ``flags`` spells them (API field -> a front end's option).
 
-        A flag without a metavar (``--encoder``) takes the API spelling's
-        (``--encoder NAME=COLUMN``, ``--encoder-lines N``).  The flags of
-        ``channels`` and ``channel_units`` (``--channel NAME=COLUMN``,
-        ``--channel NAME=COLUMN:UNIT``) are written once per channel to map,
-        ``NAME`` replaced by the channel.
+        Without ``flags`` (None), or for a field it lacks, the option is
+        named by its keyword of :func:`planetvib.data.read_recording`
+        (``encoders={NAME: COLUMN}``, ``encoder_lines=N``): the error's
+        own text.  A spelling without a space takes the value part of the
+        keyword's (``encoders`` spelled ``E`` reads ``E NAME=COLUMN``); the
+        spellings of ``channels`` and ``channel_units`` hold ``NAME`` and
+        are written once per channel to map, ``NAME`` replaced by the
+        channel.  The command line passes its own mapping
+        (``planetvib.cli._flags``).
         """
         parts = []
         for kind in ("encoders", "accel"):
@@ -477,7 +519,7 @@ class MissingSensorsError(ModelError):
 
 
 def _option(flags, field: str, api: str) -> str:
-    """``api`` (``encoders={NAME: COLUMN}``) as the flag of ``field`` in ``flags`` (``--encoder NAME=COLUMN``)."""
+    """``api`` (``encoders={NAME: COLUMN}``) as ``flags`` spells ``field`` (``E`` reads ``E NAME=COLUMN``), else itself."""
     if not flags or field not in flags:
         return api
     flag = flags[field]
