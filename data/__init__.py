@@ -32,29 +32,36 @@ the name's suffix:
   time column (``time_column``), ``columns``, ``channels``, ``speed_rad_s``;
   ``encoders`` and ``encoder_lines`` for columns of encoder edge times.
 
-The options, and their command-line flags:
+The options:
 
-- ``sample_rate`` (``--sample-rate HZ``): Hz.  A file without a rate and no
-  option gives a :class:`~planetvib.errors.ConfigError` that says
-  "sample rate" and names ``--sample-rate``.
-- ``columns`` (``--columns``): names of the columns of a file without any
-  (default ``ch0, ch1, ...``).
-- ``channels`` (``--channel NAME=COLUMN``): ``{"ring2.ax": "a1"}`` reads only
-  the named columns, renamed; ``tacho`` names the tachometer column.
-- ``variable`` (``--variable``): the MATLAB array that holds the signal.
-- ``time_column`` (``--time-column``): the CSV column of times in seconds.
-- ``speed_rad_s`` (``--speed``): input speed, rad/s, kept as a label.
-- ``topic`` (``--topic``): the MCAP topic, when a file has several IMUs.
-- ``joints`` (``--joint NAME=MEMBER``): ``{"motor_joint": "sun"}`` makes the
-  angle of a ``sensor_msgs/msg/JointState`` joint a virtual encoder named by
-  the member (edges where the unwrapped, PCHIP-interpolated angle crosses
-  one of ``encoder_lines`` lines, default 1024).
-- ``encoders`` (``--encoder NAME=COLUMN``): ``{"sun": "t_sun"}`` reads a CSV
-  column of edge times in s (on the time column's clock; empty cells at the
-  end pad a short column) as the encoder ``sun`` on member ``sun``; edge
-  columns are never signal channels.
-- ``encoder_lines`` (``--encoder-lines N``): lines per revolution of those
-  encoders; required with ``encoders``.
+- ``sample_rate``: Hz.  A file without a rate and no option gives a
+  :class:`~planetvib.errors.ConfigError` whose field is ``sample_rate``.
+- ``columns``: names of the columns of a file without any (default
+  ``ch0, ch1, ...``).
+- ``channels``: ``{"ring2.ax": "a1"}`` reads only the named columns, renamed;
+  ``tacho`` names the tachometer column.
+- ``channel_units``: ``{"ring2.ax": "g"}`` converts a channel recorded in g or
+  mm/s^2 to m/s^2.
+- ``variable``: the MATLAB array that holds the signal.
+- ``time_column``: the CSV column of times in seconds.
+- ``speed_rad_s``: input speed, rad/s, kept as a label.
+- ``topic``: the MCAP topic, when a file has several IMUs.
+- ``joints``: ``{"motor_joint": "sun"}`` makes the angle of a
+  ``sensor_msgs/msg/JointState`` joint a virtual encoder named by the member
+  (edges where the unwrapped, PCHIP-interpolated angle crosses one of
+  ``encoder_lines`` lines, default 1024).
+- ``encoders``: ``{"sun": "t_sun"}`` reads a CSV column of edge times in s (on
+  the time column's clock; empty cells at the end pad a short column) as the
+  encoder ``sun`` on member ``sun``; edge columns are never signal channels.
+- ``encoder_lines``: lines per revolution of those encoders; required with
+  ``encoders``.
+
+An error names an option by these keywords.  On the command line,
+``planetvib features`` and ``planetvib score`` set them with flags
+(``--sample-rate HZ``, ``--channel NAME=COLUMN[:UNIT]``, ``--columns``,
+``--time-column``, ``--variable``, ``--topic``, ``--joint JOINT=MEMBER``,
+``--encoder NAME=COLUMN``, ``--encoder-lines N``; ``--speed`` for
+``speed_rad_s``) and print those flags in their errors instead.
 
 :func:`read_encoders` reads only the encoders of a file that has no signal
 (a CSV of edge times, an MCAP of joint states recorded beside the vibration).

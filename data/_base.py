@@ -5,8 +5,10 @@ NPY) all build the same :class:`Recording`; the options a user gives for a
 file that does not describe itself (sample rate, speed, what the columns
 mean) are checked once here, by :func:`make_options`, and the column
 selection (``channels={"ring2.ax": "a1"}``, a ``tacho`` column) is done once,
-by :func:`select_columns`, so that every format answers ``--channel`` the
-same way and names the same options in its errors.
+by :func:`select_columns`, so that every format answers ``channels=`` the
+same way and names the same options in its errors.  An error names an option
+by its keyword (``sample_rate``, ``channels['ring2.ax']``); the command line
+maps those names to its flags (:mod:`planetvib.cli._flags`).
 """
 
 from __future__ import annotations
@@ -35,22 +37,6 @@ FULL_SCALE_UNIT = "FS"
 TACHO_NAME = "tacho"
 """A column or channel of this name (any case) is the tachometer, not a signal channel."""
 
-# The command-line spelling of each reader option, so that an error names the
-# flag a CLI user typed as well as the keyword a script passed.
-CLI_FLAGS = {
-    "sample_rate": "--sample-rate",
-    "columns": "--columns",
-    "channels": "--channel NAME=COLUMN",
-    "channel_units": "--channel NAME=COLUMN:UNIT",
-    "variable": "--variable",
-    "time_column": "--time-column",
-    "speed_rad_s": "--speed",
-    "topic": "--topic",
-    "joints": "--joint NAME=MEMBER",
-    "encoders": "--encoder NAME=COLUMN",
-    "encoder_lines": "--encoder-lines",
-}
-
 STANDARD_GRAVITY = 9.80665
 """The standard acceleration of free fall g_n, m/s^2, exact by definition: the 3rd General Conference
 on Weights and Measures (CGPM, 1901, "Declaration on the unit of mass and on the definition of
@@ -70,11 +56,6 @@ SI_ACCELERATION = "m/s^2"
 DEFAULT_JOINT_LINES = DEFAULT_ENCODER_LINES
 """Lines per revolution of the virtual encoder made from a JointState angle,
 unless ``encoder_lines`` says otherwise: those of a simulated encoder (1024)."""
-
-
-def option_field(name: str) -> str:
-    """``"sample_rate (--sample-rate)"``: how an error names a reader option."""
-    return f"{name} ({CLI_FLAGS[name]})"
 
 
 class RecordingWarning(UserWarning):
@@ -329,7 +310,7 @@ def _positive(name: str, value: Any, what: str) -> float | None:
     except (TypeError, ValueError):
         number = math.nan
     if isinstance(value, bool) or not (math.isfinite(number) and number > 0):
-        raise ConfigError(option_field(name), value, f"a finite {what} > 0, or None")
+        raise ConfigError(name, value, f"a finite {what} > 0, or None")
     return number
 
 
@@ -337,7 +318,7 @@ def _name(name: str, value: Any) -> str | None:
     if value is None:
         return None
     if not isinstance(value, str) or not value:
-        raise ConfigError(option_field(name), value, "a non-empty string, or None")
+        raise ConfigError(name, value, "a non-empty string, or None")
     return value
 
 
@@ -366,44 +347,44 @@ def make_options(
     Raises
     ------
     ConfigError
-        Naming the option (keyword and command-line flag), the value received
-        and what is allowed.
+        Naming the option by its keyword (``sample_rate``), the value
+        received and what is allowed.
     """
     if columns is not None:
         if isinstance(columns, str) or not isinstance(columns, Sequence):
             raise ConfigError(
-                option_field("columns"), columns, "a list of column names", hint=f"[{columns!r}] for one"
+                "columns", columns, "a list of column names", hint=f"[{columns!r}] for one"
             )
         columns = tuple(columns)
         if not columns or not all(isinstance(c, str) and c for c in columns):
-            raise ConfigError(option_field("columns"), list(columns), "a non-empty list of non-empty strings")
+            raise ConfigError("columns", list(columns), "a non-empty list of non-empty strings")
         if len(set(columns)) != len(columns):
-            raise ConfigError(option_field("columns"), list(columns), "unique names")
+            raise ConfigError("columns", list(columns), "unique names")
     if channels is not None:
         if not isinstance(channels, Mapping):
             raise ConfigError(
-                option_field("channels"),
+                "channels",
                 channels,
                 "a dict {channel name: source column}",
-                hint='e.g. {"ring2.ax": "a1"}, on the command line --channel ring2.ax=a1',
+                hint='e.g. {"ring2.ax": "a1"}',
             )
         channels = dict(channels)
         if not channels or not all(
             isinstance(k, str) and k and isinstance(v, str) and v for k, v in channels.items()
         ):
             raise ConfigError(
-                option_field("channels"), channels, "a non-empty dict of non-empty strings NAME -> COLUMN"
+                "channels", channels, "a non-empty dict of non-empty strings NAME -> COLUMN"
             )
-    joints = _mapping("joints", joints, "{joint name: member}", '{"input_shaft": "sun"}', "input_shaft=sun")
+    joints = _mapping("joints", joints, "{joint name: member}", '{"input_shaft": "sun"}')
     if joints is not None and len(set(joints.values())) != len(joints):
         raise ConfigError(
-            option_field("joints"), joints, "one joint per member", hint="each member's encoder is named by the member"
+            "joints", joints, "one joint per member", hint="each member's encoder is named by the member"
         )
-    encoders = _mapping("encoders", encoders, "{encoder name: column}", '{"sun": "t_sun"}', "sun=t_sun")
+    encoders = _mapping("encoders", encoders, "{encoder name: column}", '{"sun": "t_sun"}')
     if encoder_lines is not None:
         if isinstance(encoder_lines, bool) or not isinstance(encoder_lines, (int, np.integer)) or encoder_lines < 1:
             raise ConfigError(
-                option_field("encoder_lines"), encoder_lines, "an integer number of lines per revolution >= 1, or None"
+                "encoder_lines", encoder_lines, "an integer number of lines per revolution >= 1, or None"
             )
         encoder_lines = int(encoder_lines)
     channel_units = _channel_units(channel_units, channels)
@@ -428,21 +409,21 @@ def _units_expected() -> str:
 
 def _channel_units(value: Any, channels: Mapping[str, str] | None) -> dict[str, str] | None:
     """``channel_units`` checked: known units, and channels that ``channels`` (when given) reads."""
-    units = _mapping("channel_units", value, "{channel name: unit}", '{"ring2.tan0": "g"}', "ring2.tan0=a1:g")
+    units = _mapping("channel_units", value, "{channel name: unit}", '{"ring2.tan0": "g"}')
     if units is None:
         return None
     for name, unit in units.items():
         if unit not in ACCELERATION_UNITS:
-            raise ConfigError(f"{option_field('channel_units')}[{name!r}]", unit, _units_expected())
+            raise ConfigError(f"channel_units[{name!r}]", unit, _units_expected())
     if channels is not None:
         signals = [n for n in channels if n != TACHO_NAME]
         extra = [n for n in units if n not in signals]
         if extra:
-            raise ConfigError(f"{option_field('channel_units')}[{extra[0]!r}]", units[extra[0]],
+            raise ConfigError(f"channel_units[{extra[0]!r}]", units[extra[0]],
                               f"the unit of a signal channel that channels= reads: {signals}")
     tacho = [n for n in units if n.lower() == TACHO_NAME]
     if channels is None and tacho:
-        raise ConfigError(f"{option_field('channel_units')}[{tacho[0]!r}]", units[tacho[0]],
+        raise ConfigError(f"channel_units[{tacho[0]!r}]", units[tacho[0]],
                           "the unit of a signal channel (the tachometer is a pulse train, not an acceleration)")
     return units
 
@@ -461,26 +442,26 @@ def convert_acceleration(values: np.ndarray, unit: str) -> np.ndarray:
     return np.asarray(values, dtype=np.float64) * multiplier / divisor
 
 
-def _mapping(name: str, value: Any, what: str, example: str, flag_example: str) -> dict[str, str] | None:
+def _mapping(name: str, value: Any, what: str, example: str) -> dict[str, str] | None:
     if value is None:
         return None
     if not isinstance(value, Mapping):
         raise ConfigError(
-            option_field(name),
+            name,
             value,
             f"a dict {what}",
-            hint=f"e.g. {example}, on the command line {CLI_FLAGS[name].split()[0]} {flag_example}",
+            hint=f"e.g. {example}",
         )
     value = dict(value)
     if not value or not all(isinstance(k, str) and k and isinstance(v, str) and v for k, v in value.items()):
-        raise ConfigError(option_field(name), value, "a non-empty dict of non-empty strings NAME -> VALUE")
+        raise ConfigError(name, value, "a non-empty dict of non-empty strings NAME -> VALUE")
     return value
 
 
 def missing_rate(path: Path, why: str) -> ConfigError:
     """The error for a file that does not give its sample rate when none was passed."""
     return ConfigError(
-        option_field("sample_rate"),
+        "sample_rate",
         None,
         f"the sample rate in Hz, because {path} {why}",
         hint="give it: sample_rate=HZ",
@@ -501,7 +482,7 @@ def default_names(count: int, options: ReadOptions, path: Path, *, what: str = "
         return [f"ch{i}" for i in range(count)]
     if len(options.columns) != count:
         raise ConfigError(
-            option_field("columns"),
+            "columns",
             list(options.columns),
             f"{count} names, one per column of {path} ({count} {what})",
         )
@@ -511,8 +492,8 @@ def default_names(count: int, options: ReadOptions, path: Path, *, what: str = "
 def resolve_column(path: Path, names: Sequence[str], column: str, *, field: str) -> int:
     """Index of ``column`` among ``names``: by name, or by 0-based position if all digits.
 
-    A position is accepted so that ``--channel ring2.ax=0`` works on a file
-    whose columns have no names; a column that is really called ``"0"`` wins.
+    A position is accepted so that ``channels={"ring2.ax": "0"}`` works on a
+    file whose columns have no names; a column that is really called ``"0"`` wins.
 
     Raises
     ------
@@ -575,7 +556,7 @@ def select_columns(
     mapping = options.channels
     if mapping is not None and TACHO_NAME in mapping:
         tacho = resolve_column(
-            path, names, mapping[TACHO_NAME], field=f"{option_field('channels')}[{TACHO_NAME!r}]"
+            path, names, mapping[TACHO_NAME], field=f"channels[{TACHO_NAME!r}]"
         )
     else:
         found = [i for i, n in enumerate(names) if n.lower() == TACHO_NAME and i not in exclude]
@@ -584,7 +565,7 @@ def select_columns(
         chosen = [(n, i) for i, n in enumerate(names) if i not in exclude and i != tacho]
     else:
         chosen = [
-            (name, resolve_column(path, names, column, field=f"{option_field('channels')}[{name!r}]"))
+            (name, resolve_column(path, names, column, field=f"channels[{name!r}]"))
             for name, column in mapping.items()
             if name != TACHO_NAME
         ]
@@ -610,13 +591,13 @@ def _converted_units(path: Path, selection: Selection, units: Sequence[str], opt
     names = [name for name, _ in selection.channels]
     extra = [n for n in given if n not in names]
     if extra:
-        raise ConfigError(f"{option_field('channel_units')}[{extra[0]!r}]", given[extra[0]],
+        raise ConfigError(f"channel_units[{extra[0]!r}]", given[extra[0]],
                           f"the unit of one of the channels of {path}: {names}")
     out = []
     for name, i in selection.channels:
         declared = units[i]
         if name in given and declared not in (UNKNOWN_UNIT, FULL_SCALE_UNIT, given[name]):
-            raise ConfigError(f"{option_field('channel_units')}[{name!r}]", given[name],
+            raise ConfigError(f"channel_units[{name!r}]", given[name],
                               f"{declared!r}, the unit {path} records for it, or no unit",
                               hint="a unit the file declares is not converted again")
         out.append(SI_ACCELERATION if name in given else declared)

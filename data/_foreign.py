@@ -35,7 +35,6 @@ from planetvib.encoders import EncoderTrack
 from planetvib.errors import ConfigError, RecordingError
 
 from ._base import (
-    CLI_FLAGS,
     FULL_SCALE_UNIT,
     UNKNOWN_UNIT,
     ReadOptions,
@@ -47,7 +46,6 @@ from ._base import (
     default_names,
     missing_rate,
     open_file,
-    option_field,
     resolve_column,
     select_columns,
     show_bytes,
@@ -213,11 +211,11 @@ def _read_csv(path: Path, *, stacklevel: int, options: ReadOptions) -> Recording
     exclude = tuple(edge_set) + (() if time_index is None else (time_index,))
     if options.channels is not None:
         for channel, column in options.channels.items():
-            i = resolve_column(path, names, column, field=f"{option_field('channels')}[{channel!r}]")
+            i = resolve_column(path, names, column, field=f"channels[{channel!r}]")
             if i in edge_set:
                 encoder = next(n for n, j in edge_columns.items() if j == i)
                 raise ConfigError(
-                    f"{option_field('channels')}[{channel!r}]",
+                    f"channels[{channel!r}]",
                     column,
                     f"a signal column, not {names[i]!r}, the edge-time column of encoder {encoder!r}",
                 )
@@ -279,10 +277,10 @@ def _read_csv(path: Path, *, stacklevel: int, options: ReadOptions) -> Recording
 
 def _time_column(path: Path, names: list[str], options: ReadOptions, *, skip: set[int] = frozenset()) -> int | None:
     if options.time_column is not None:
-        index = resolve_column(path, names, options.time_column, field=option_field("time_column"))
+        index = resolve_column(path, names, options.time_column, field="time_column")
         if index in skip:
             raise ConfigError(
-                option_field("time_column"), options.time_column, "a column that is not an encoder's edge-time column"
+                "time_column", options.time_column, "a column that is not an encoder's edge-time column"
             )
         return index
     for i, name in enumerate(names):
@@ -300,18 +298,18 @@ def _edge_columns(path: Path, names: list[str], options: ReadOptions) -> dict[st
         return {}
     if options.encoder_lines is None:
         raise ConfigError(
-            option_field("encoder_lines"),
+            "encoder_lines",
             None,
             "the lines per revolution of the encoders whose edge times the columns hold (an integer >= 1)",
-            hint=f"pass encoder_lines=N with encoders=, {CLI_FLAGS['encoder_lines']} N on the command line",
+            hint="pass encoder_lines=N with encoders=",
         )
     found: dict[str, int] = {}
     for encoder, column in options.encoders.items():
-        index = resolve_column(path, names, column, field=f"{option_field('encoders')}[{encoder!r}]")
+        index = resolve_column(path, names, column, field=f"encoders[{encoder!r}]")
         if index in found.values():
             other = next(n for n, j in found.items() if j == index)
             raise ConfigError(
-                f"{option_field('encoders')}[{encoder!r}]", column, f"a column of its own, not that of {other!r}"
+                f"encoders[{encoder!r}]", column, f"a column of its own, not that of {other!r}"
             )
         found[encoder] = index
     return found
@@ -435,7 +433,7 @@ def _time_rate(
         raise RecordingError(
             path,
             f"its time column {name!r} does not increase (line {first_line + row + 1}: "
-            f"{times[row + 1]!r} s after {times[row]!r} s); pass sample_rate= (--sample-rate) to ignore it",
+            f"{times[row + 1]!r} s after {times[row]!r} s); pass sample_rate= to ignore it",
         )
     if checked:
         step = _print_step(times)
@@ -448,7 +446,7 @@ def _time_rate(
                 f"to {first_line + worst + 1} is {intervals[worst]:.6g} s, {deviation[worst] / interval:.1%} "
                 f"away from the fitted interval {interval:.6g} s (allowed: {RATE_TOLERANCE:.0%}"
                 f"{f' plus the {step:g} s the times are printed to' if step else ''}); resample the "
-                f"file, or pass sample_rate= (--sample-rate) to ignore the time column",
+                f"file, or pass sample_rate= to ignore the time column",
             )
     return 1.0 / interval, start_ns
 
@@ -477,7 +475,7 @@ def _read_wav(path: Path, *, stacklevel: int, options: ReadOptions) -> Recording
         raise RecordingError(path, f"declares a sample rate of {rate} Hz in its header")
     if options.sample_rate is not None and not math.isclose(options.sample_rate, rate, rel_tol=1e-9):
         raise ConfigError(
-            option_field("sample_rate"),
+            "sample_rate",
             options.sample_rate,
             f"None or {float(rate)!r} Hz, the rate in the header of {path}",
             hint="a WAV file records its own sample rate; leave the option out",
@@ -670,7 +668,7 @@ def _read_mat(path: Path, *, stacklevel: int, options: ReadOptions) -> Recording
                 else f"{path.name} has no variable {options.variable!r}"
             )
             raise ConfigError(
-                option_field("variable"),
+                "variable",
                 options.variable,
                 f"one of the numeric arrays of {path}: {listing or 'none'}",
                 hint=what,
@@ -686,7 +684,7 @@ def _read_mat(path: Path, *, stacklevel: int, options: ReadOptions) -> Recording
         )
     else:
         raise ConfigError(
-            option_field("variable"),
+            "variable",
             None,
             f"one of the numeric arrays of {path}: {listing}",
             hint="the file holds several; say which is the signal",
@@ -730,7 +728,7 @@ def _mat_rate(path: Path, entries: list, parent: str, options: ReadOptions) -> f
             raise RecordingError(path, f"declares the sample rate {name} = {rate!r}, not a rate in Hz > 0")
         if options.sample_rate is not None and not math.isclose(options.sample_rate, rate, rel_tol=1e-9):
             raise ConfigError(
-                option_field("sample_rate"),
+                "sample_rate",
                 options.sample_rate,
                 f"None or {rate!r} Hz, the rate {path} declares in {name!r}",
                 hint="leave the option out, or correct the file",
@@ -845,11 +843,11 @@ def read_csv_recording(
     speed_rad_s : float, optional
         Input speed, rad/s, stored as the label ``speed_rad_s``.
     channel_units : dict of str to str, optional
-        ``{channel: unit}`` (``--channel NAME=COLUMN:UNIT``): the unit a
-        channel's column is recorded in, ``"g"`` (standard gravity,
-        9.80665 m/s^2 exactly), ``"m/s^2"`` or ``"mm/s^2"``; the channel is
-        converted to m/s^2 on read and its unit is ``"m/s^2"``.  Keyed by
-        channel name: the name in ``channels``, else the column's own.
+        ``{channel: unit}``: the unit a channel's column is recorded in,
+        ``"g"`` (standard gravity, 9.80665 m/s^2 exactly), ``"m/s^2"`` or
+        ``"mm/s^2"``; the channel is converted to m/s^2 on read and its unit
+        is ``"m/s^2"``.  Keyed by channel name: the name in ``channels``,
+        else the column's own.
 
     Returns
     -------
@@ -866,9 +864,9 @@ def read_csv_recording(
         column that is read (the message gives the line and column: such
         cells are never dropped or filled, the module's decision).
     ConfigError
-        If the sample rate is missing (the message says "sample rate" and
-        ``--sample-rate``), an option names a column the file lacks, or a
-        unit of ``channel_units`` is not one of ``g``, ``m/s^2``, ``mm/s^2``.
+        If the sample rate is missing (the error's field is ``sample_rate``),
+        an option names a column the file lacks, or a unit of
+        ``channel_units`` is not one of ``g``, ``m/s^2``, ``mm/s^2``.
 
     Examples
     --------
@@ -888,7 +886,7 @@ def read_csv_recording(
     >>> read_csv_recording(path, sample_rate=2560.0, channel_units={"a1": "G"})
     Traceback (most recent call last):
     ...
-    planetvib.errors.ConfigError: channel_units (...)['a1']: got 'G', expected ... one of g, m/s^2, mm/s^2 ...
+    planetvib.errors.ConfigError: channel_units['a1']: got 'G', expected ... one of g, m/s^2, mm/s^2 ...
     """
     options = make_options(
         sample_rate=sample_rate, columns=columns, channels=channels, time_column=time_column,
@@ -1041,7 +1039,7 @@ def read_npy_recording(
         If the file is not a .npy file (an .npz archive included), holds an
         object, complex or structured array, or is not 1-D or 2-D.
     ConfigError
-        If ``sample_rate`` is missing (the message says "sample rate" and ``--sample-rate``).
+        If ``sample_rate`` is missing (the error's field is ``sample_rate``).
     """
     options = make_options(
         sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,

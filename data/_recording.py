@@ -72,7 +72,7 @@ from ._base import DEFAULT_JOINT_LINES, ReadOptions, Recording, RecordingWarning
 from ._base import missing_rate
 from ._base import check_file as _check_file
 from ._base import open_file as _open
-from ._base import option_field, select_columns
+from ._base import select_columns
 from ._base import show_bytes as _show
 from ._foreign import CSV_SUFFIXES, _read_csv, _read_mat, _read_npy, _read_wav
 from ._foreign import _csv_encoders, _edge_columns, _load_csv, _numeric_column, _time_column
@@ -844,7 +844,7 @@ def _read_mcap(path: Path, *, stacklevel: int, options: ReadOptions | None = Non
     readable = ([SIGNAL_TOPIC] if signal is not None else []) + imu_topics
     if options.topic is not None and options.topic not in readable:
         raise ConfigError(
-            option_field("topic"),
+            "topic",
             options.topic,
             f"one of the readable topics of {path}: {readable}"
             if readable
@@ -1019,7 +1019,6 @@ def _joint_tracks(
         names.update(dict.fromkeys(decoded.names))
         for joint, series in decoded.positions.items():
             where.setdefault(joint, []).append((topic, series))
-    field_name = option_field("joints")
     series = {}
     for joint, member in options.joints.items():
         found = where.get(joint, [])
@@ -1035,10 +1034,10 @@ def _joint_tracks(
             else:
                 expected = f"one of the joints of {path}: {list(names)}"
             cut = "" if contents.complete else f" (the file is truncated after byte {contents.stop_offset})"
-            raise ConfigError(f"{field_name}[{joint!r}]", joint, expected + cut)
+            raise ConfigError(f"joints[{joint!r}]", joint, expected + cut)
         if len(found) > 1:
             raise ConfigError(
-                f"{field_name}[{joint!r}]",
+                f"joints[{joint!r}]",
                 joint,
                 f"a joint of one {JOINT_STATE_SCHEMA_NAME} topic; {path} has it on {[t for t, _ in found]}",
             )
@@ -1087,7 +1086,7 @@ def _mcap_encoders(
         for name, track in _joint_tracks(path, contents, options, origin_ns).items():
             if name in tracks:
                 raise ConfigError(
-                    f"{option_field('joints')}", options.joints, f"members other than {sorted(tracks)}",
+                    "joints", options.joints, f"members other than {sorted(tracks)}",
                     hint=f"{path} already has an encoder named {name!r}",
                 )
             tracks[name] = track
@@ -1113,7 +1112,7 @@ def _planetvib_recording(
     )
     if options.sample_rate is not None and not math.isclose(options.sample_rate, stream.rate, rel_tol=1e-9):
         raise ConfigError(
-            option_field("sample_rate"),
+            "sample_rate",
             options.sample_rate,
             f"None or {stream.rate!r} Hz, the rate {path} records in its blocks",
             hint="leave the sample rate out for planetvib recordings",
@@ -1231,7 +1230,7 @@ def _imu_topic(path: Path, imu_topics: list[str], options: ReadOptions) -> str:
     """The Imu topic to read: the one ``options.topic`` names, or the file's only one."""
     if options.topic is None and len(imu_topics) > 1:
         raise ConfigError(
-            option_field("topic"),
+            "topic",
             None,
             f"one of the {IMU_SCHEMA_NAME} topics of {path}: {imu_topics}",
             hint="the file has several IMUs; say which to read",
@@ -1411,55 +1410,53 @@ def read_recording(
     path : str or os.PathLike
         The file.
     sample_rate : float, optional
-        Sample rate, Hz, > 0 (``--sample-rate``).  Required for NPY files,
-        for CSV files without a time column and for MATLAB files without a
-        rate variable.  A rate the file declares itself (planetvib MCAP, WAV
-        header, MATLAB ``fs``) must not be contradicted; one measured from
-        time stamps (ROS 2 Imu stamps, a CSV time column) is overridden.
+        Sample rate, Hz, > 0.  Required for NPY files, for CSV files without
+        a time column and for MATLAB files without a rate variable.  A rate
+        the file declares itself (planetvib MCAP, WAV header, MATLAB ``fs``)
+        must not be contradicted; one measured from time stamps (ROS 2 Imu
+        stamps, a CSV time column) is overridden.
     columns : list of str, optional
-        Names of the columns of a file that has none (``--columns``): CSV
-        without a header row, WAV, MATLAB and NPY arrays.  Default
-        ``ch0, ch1, ...``; for a CSV with a header they replace the header.
+        Names of the columns of a file that has none: CSV without a header
+        row, WAV, MATLAB and NPY arrays.  Default ``ch0, ch1, ...``; for a
+        CSV with a header they replace the header.
     channels : dict of str to str, optional
-        ``{channel: column}`` (``--channel NAME=COLUMN``): read only these
-        columns, in this order, under these names (``{"ring2.ax": "a1"}``).
-        A column is a name or a 0-based position.  The name ``tacho`` makes
-        its column the tachometer.  Ignored for planetvib MCAP files.
+        ``{channel: column}``: read only these columns, in this order, under
+        these names (``{"ring2.ax": "a1"}``).  A column is a name or a
+        0-based position.  The name ``tacho`` makes its column the
+        tachometer.  Ignored for planetvib MCAP files.
     channel_units : dict of str to str, optional
-        ``{channel: unit}`` (``--channel NAME=COLUMN:UNIT``): the unit of a
-        channel's column, converted to m/s^2 on read: ``"g"`` (standard
-        gravity, exactly 9.80665 m/s^2, CGPM 1901 and ISO 80000-3),
-        ``"m/s^2"`` or ``"mm/s^2"``; the channel's unit is then ``"m/s^2"``.
-        Keyed by channel name (the name in ``channels``, else the column's
-        own).  A unit the file declares (a ROS 2 Imu) may only be repeated.
-        Ignored for planetvib MCAP files, which record their units.
+        ``{channel: unit}``: the unit of a channel's column, converted to
+        m/s^2 on read: ``"g"`` (standard gravity, exactly 9.80665 m/s^2,
+        CGPM 1901 and ISO 80000-3), ``"m/s^2"`` or ``"mm/s^2"``; the
+        channel's unit is then ``"m/s^2"``.  Keyed by channel name (the name
+        in ``channels``, else the column's own).  A unit the file declares
+        (a ROS 2 Imu) may only be repeated.  Ignored for planetvib MCAP
+        files, which record their units.
     variable : str, optional
-        The MATLAB variable that holds the signal (``--variable``; ``s.x``
-        for a struct field); required when the file holds several arrays.
+        The MATLAB variable that holds the signal (``s.x`` for a struct
+        field); required when the file holds several arrays.
     time_column : str, optional
-        The CSV column that holds the time in seconds (``--time-column``);
-        by default one named ``t``, ``time``, ``time_s`` or ``timestamp``.
+        The CSV column that holds the time in seconds; by default one named
+        ``t``, ``time``, ``time_s`` or ``timestamp``.
     speed_rad_s : float, optional
-        Input speed, rad/s (``--speed``), stored as the label
-        ``speed_rad_s`` of a foreign file.  Ignored for planetvib MCAP files,
-        whose labels hold their speeds.
+        Input speed, rad/s, stored as the label ``speed_rad_s`` of a foreign
+        file.  Ignored for planetvib MCAP files, whose labels hold their
+        speeds.
     topic : str, optional
-        The MCAP topic to read (``--topic``), required when a file has
-        several ``sensor_msgs/msg/Imu`` topics.
+        The MCAP topic to read, required when a file has several
+        ``sensor_msgs/msg/Imu`` topics.
     joints : dict of str to str, optional
-        ``{joint: member}`` (``--joint NAME=MEMBER``, MCAP files): the angle
-        (``position``, rad) of each ``sensor_msgs/msg/JointState`` joint
-        becomes a virtual encoder named by the member, of
-        ``encoder_lines`` lines (default 1024), its edges where the
-        unwrapped, PCHIP-interpolated angle crosses a line.
+        ``{joint: member}`` (MCAP files): the angle (``position``, rad) of
+        each ``sensor_msgs/msg/JointState`` joint becomes a virtual encoder
+        named by the member, of ``encoder_lines`` lines (default 1024), its
+        edges where the unwrapped, PCHIP-interpolated angle crosses a line.
     encoders : dict of str to str, optional
-        ``{name: column}`` (``--encoder NAME=COLUMN``, CSV files): the
-        column holds an encoder's edge times, s, on the time column's clock
-        (``NaN`` or empty cells at the end pad a shorter column); ``name``
-        is also the member it sits on.  Edge columns are never signal channels.
+        ``{name: column}`` (CSV files): the column holds an encoder's edge
+        times, s, on the time column's clock (``NaN`` or empty cells at the
+        end pad a shorter column); ``name`` is also the member it sits on.
+        Edge columns are never signal channels.
     encoder_lines : int, optional
-        Lines per revolution of those encoders (``--encoder-lines N``);
-        required with ``encoders``.
+        Lines per revolution of those encoders; required with ``encoders``.
 
     Returns
     -------
@@ -1476,8 +1473,8 @@ def read_recording(
     ConfigError
         If an option is invalid, contradicts the file, names a column,
         variable, topic or joint the file does not have (the message lists
-        those it has), or is missing (the message names it: "sample rate" and
-        ``--sample-rate``, ``--variable``, ``--topic``, ``--encoder-lines``).
+        those it has), or is missing (the error's field names it:
+        ``sample_rate``, ``variable``, ``topic``, ``encoder_lines``).
         A unit of ``channel_units`` that is not one of ``g``, ``m/s^2``,
         ``mm/s^2`` is refused before the file is read (the message names the
         channel, the unit and those accepted).

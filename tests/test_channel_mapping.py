@@ -165,7 +165,7 @@ def test_an_unknown_unit_is_one_clear_error(tmp_path):
     with pytest.raises(ConfigError) as exc:
         read_recording(path, sample_rate=RATE, channels={"ring2.tan0": "a1"}, channel_units={"ring2.tan0": "gee"})
     err = exc.value
-    assert err.field == "channel_units (--channel NAME=COLUMN:UNIT)['ring2.tan0']" and err.value == "gee"
+    assert err.field == "channel_units['ring2.tan0']" and err.value == "gee"
     assert "one of g, m/s^2, mm/s^2 (converted to m/s^2)" in err.expected
 
 

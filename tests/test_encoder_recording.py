@@ -721,15 +721,15 @@ def test_joint_state_errors(tmp_path):
     path = _bag(tmp_path / "bag.mcap", angle=lambda t: 10.0 * t)
     with pytest.raises(
         ConfigError,
-        match=re.escape("joints (--joint NAME=MEMBER)['shaft']: got 'shaft', expected one of the joints of ")
+        match=re.escape("joints['shaft']: got 'shaft', expected one of the joints of ")
         + r".*bag\.mcap: \['wheel', 'motor'\]",
     ):
         read_recording(path, joints={"shaft": "sun"})
-    with pytest.raises(ConfigError, match=r"encoder_lines \(--encoder-lines\): got 0, expected an integer"):
+    with pytest.raises(ConfigError, match=r"encoder_lines: got 0, expected an integer"):
         read_recording(path, joints={"motor": "sun"}, encoder_lines=0)
-    with pytest.raises(ConfigError, match=r"joints \(--joint NAME=MEMBER\).*one joint per member"):
+    with pytest.raises(ConfigError, match=r"joints: got .*one joint per member"):
         read_recording(path, joints={"motor": "sun", "wheel": "sun"})
-    with pytest.raises(ConfigError, match=r"joints \(--joint NAME=MEMBER\): got \['motor=sun'\], expected a dict"):
+    with pytest.raises(ConfigError, match=r"joints: got \['motor=sun'\], expected a dict"):
         read_recording(path, joints=["motor=sun"])
     plain = tmp_path / "plain.mcap"
     _write(plain, n=100)
@@ -817,14 +817,14 @@ def test_csv_of_edge_times_alone(tmp_path):
          r"column 'e' .* empty, NaN or infinite cell on line 3, before its last edge"),
         ("t,a,e\n0,1,x\n0.001,2,0.6\n", {}, RecordingError, r"line 2, column 'e': 'x' is not a number"),
         ("t,a,e\n0,1,0.5\n", {"encoders": {"sun": "f"}}, ConfigError,
-         re.escape("encoders (--encoder NAME=COLUMN)['sun']: got 'f', expected one of the columns of"),),
+         re.escape("encoders['sun']: got 'f', expected one of the columns of"),),
         ("t,a,e\n0,1,0.5\n", {"encoder_lines": None}, ConfigError,
-         r"encoder_lines \(--encoder-lines\): got None, expected the lines per revolution.*--encoder-lines N"),
-        ("t,a,e\n0,1,0.5\n", {"encoder_lines": 0}, ConfigError, r"encoder_lines \(--encoder-lines\): got 0"),
-        ("t,a,e\n0,1,0.5\n", {"encoder_lines": 2.5}, ConfigError, r"encoder_lines \(--encoder-lines\): got 2.5"),
+         r"encoder_lines: got None, expected the lines per revolution.*pass encoder_lines=N with encoders="),
+        ("t,a,e\n0,1,0.5\n", {"encoder_lines": 0}, ConfigError, r"encoder_lines: got 0"),
+        ("t,a,e\n0,1,0.5\n", {"encoder_lines": 2.5}, ConfigError, r"encoder_lines: got 2.5"),
         ("t,a,e\n0,1,0.5\n", {"channels": {"x": "e"}}, ConfigError,
-         r"channels \(--channel NAME=COLUMN\)\['x'\]: got 'e', expected a signal column, not 'e'"),
-        ("t,a,e\n0,1,0.5\n", {"time_column": "e"}, ConfigError, r"time_column \(--time-column\): got 'e'"),
+         r"channels\['x'\]: got 'e', expected a signal column, not 'e'"),
+        ("t,a,e\n0,1,0.5\n", {"time_column": "e"}, ConfigError, r"time_column: got 'e'"),
         ("t,a,e\n0,1,0.5\n", {"encoders": {"sun": "e", "ring1": "e"}}, ConfigError, "a column of its own"),
     ],
 )

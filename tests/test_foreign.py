@@ -369,13 +369,13 @@ def test_imu_topic_choice(tmp_path):
     b, _, _ = _imu_run(100, step_ns=2 * NS)
     path = _write_imu(tmp_path / "two.mcap", {"/imu/left": a, "/imu/right": b})
     with pytest.raises(
-        ConfigError, match=r"topic \(--topic\): got None, expected one of the .*\['/imu/left', '/imu/right'\]"
+        ConfigError, match=r"topic: got None, expected one of the .*\['/imu/left', '/imu/right'\]"
     ):
         read_recording(path)
     left = read_recording(path, topic="/imu/left")
     np.testing.assert_array_equal(left.samples[:, :2], xa)
     assert read_recording(path, topic="/imu/right").sample_rate == FS / 2
-    with pytest.raises(ConfigError, match=r"topic \(--topic\): got '/imu/up'.*'/imu/left', '/imu/right'"):
+    with pytest.raises(ConfigError, match=r"topic: got '/imu/up'.*'/imu/left', '/imu/right'"):
         read_recording(path, topic="/imu/up")
 
 
@@ -389,7 +389,7 @@ def test_imu_channel_mapping_and_missing_quantities(tmp_path):
     rec = read_recording(path, channels={"ring2.ax": "imu.ax", "ring2.ay": "imu.ay"})
     assert rec.channels == ["ring2.ax", "ring2.ay"] and rec.units == ["m/s^2", "m/s^2"]
     np.testing.assert_array_equal(rec.samples, x)
-    with pytest.raises(ConfigError, match=r"channels \(--channel NAME=COLUMN\)\['x'\].*'imu.ax', 'imu.ay', 'imu.az'"):
+    with pytest.raises(ConfigError, match=r"channels\['x'\].*'imu.ax', 'imu.ay', 'imu.az'"):
         read_recording(path, channels={"x": "imu.wx"})
 
 
@@ -455,7 +455,7 @@ def test_planetvib_mcap_rate_cannot_be_contradicted(tmp_path):
     write_recording(path, samples=_sines(256, 25600.0), sample_rate=25600.0, channels=["a", "b"],
                     units=["m/s^2", "m/s^2"], labels={})
     assert read_recording(path, sample_rate=25600, speed_rad_s=3.0, channels={"x": "y"}).sample_rate == 25600.0
-    with pytest.raises(ConfigError, match=r"sample_rate \(--sample-rate\): got 1000.0, expected None or 25600.0 Hz"):
+    with pytest.raises(ConfigError, match=r"sample_rate: got 1000.0, expected None or 25600.0 Hz"):
         read_recording(path, sample_rate=1000.0)
 
 
@@ -512,8 +512,9 @@ def test_csv_needs_a_sample_rate(tmp_path):
     path.write_text(_csv_text(["a", "b"], _sines(10, 100.0)))
     with pytest.raises(ConfigError, match=r"sample rate.*has no time column.*give it: sample_rate=HZ"):
         read_recording(path)
-    with pytest.raises(ConfigError, match="--sample-rate"):
+    with pytest.raises(ConfigError, match=r"^sample_rate: got None, expected the sample rate in Hz") as err:
         read_csv_recording(path)
+    assert "--" not in str(err.value)  # the API's keyword; the command line maps it to its flag
 
 
 def test_csv_without_header(tmp_path):
@@ -528,7 +529,7 @@ def test_csv_without_header(tmp_path):
     headed = tmp_path / "headed.csv"
     headed.write_text(_csv_text(["a", "b"], x))
     assert read_recording(headed, sample_rate=100.0, columns=["ax", "ay"]).channels == ["ax", "ay"]
-    with pytest.raises(ConfigError, match=r"columns \(--columns\): got \['ax'\], expected 2 names"):
+    with pytest.raises(ConfigError, match=r"columns: got \['ax'\], expected 2 names"):
         read_recording(path, sample_rate=100.0, columns=["ax"])
     by_position = read_recording(path, sample_rate=100.0, channels={"ring2.ay": "1"})
     np.testing.assert_array_equal(by_position.samples[:, 0], x[:, 1])
@@ -599,10 +600,10 @@ def test_csv_blank_lines(tmp_path):
 def test_csv_mapping_errors_list_the_columns(tmp_path):
     path = tmp_path / "run.csv"
     path.write_text("a1,a2\n1,2\n")
-    with pytest.raises(ConfigError, match=r"channels \(--channel NAME=COLUMN\)\['ring2.ax'\]: got 'a9', "
+    with pytest.raises(ConfigError, match=r"channels\['ring2.ax'\]: got 'a9', "
                                           r"expected one of the columns of .*\['a1', 'a2'\]"):
         read_recording(path, sample_rate=1.0, channels={"ring2.ax": "a9"})
-    with pytest.raises(ConfigError, match=r"time_column \(--time-column\): got 'when'"):
+    with pytest.raises(ConfigError, match=r"time_column: got 'when'"):
         read_recording(path, time_column="when")
 
 
@@ -695,7 +696,7 @@ def test_mat_variable_choice_and_missing_rate(tmp_path):
     x = _sines(300, 100.0)
     path = tmp_path / "two.mat"
     scipy.io.savemat(path, {"de": x[:, 0], "fe": x[:, 1], "rpm": 1797})
-    with pytest.raises(ConfigError, match=r"variable \(--variable\): got None, expected one of .*de \(.*fe \("):
+    with pytest.raises(ConfigError, match=r"variable: got None, expected one of .*de \(.*fe \("):
         read_recording(path, sample_rate=100.0)
     with pytest.raises(ConfigError, match=r"sample rate.*no scalar variable.*give it: sample_rate=HZ"):
         read_recording(path, variable="fe")
@@ -832,18 +833,19 @@ def test_magic_wins_over_suffix(tmp_path):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"sample_rate": -1.0}, r"sample_rate \(--sample-rate\): got -1.0, expected a finite sample rate"),
-        ({"sample_rate": math.nan}, r"sample_rate \(--sample-rate\)"),
-        ({"speed_rad_s": 0.0}, r"speed_rad_s \(--speed\): got 0.0"),
-        ({"channels": ["ring2.ax=a1"]}, r"channels \(--channel NAME=COLUMN\): .*expected a dict"),
+        ({"sample_rate": -1.0}, r"sample_rate: got -1.0, expected a finite sample rate"),
+        ({"sample_rate": math.nan}, r"sample_rate: got nan"),
+        ({"speed_rad_s": 0.0}, r"speed_rad_s: got 0.0"),
+        ({"channels": ["ring2.ax=a1"]}, r"channels: .*expected a dict"),
         ({"channels": {"ring2.ax": ""}}, "non-empty"),
-        ({"columns": "a1"}, r"columns \(--columns\): got 'a1', expected a list"),
+        ({"columns": "a1"}, r"columns: got 'a1', expected a list"),
         ({"columns": ["a", "a"]}, "unique"),
-        ({"variable": 3}, r"variable \(--variable\): got 3"),
+        ({"variable": 3}, r"variable: got 3"),
     ],
 )
 def test_options_are_checked(tmp_path, kwargs, match):
     path = tmp_path / "x.csv"
     path.write_text("a\n1\n")
-    with pytest.raises(ConfigError, match=match):
+    with pytest.raises(ConfigError, match=match) as err:
         read_recording(path, **kwargs)
+    assert "--" not in str(err.value)  # named by the keyword, never by a command-line flag
