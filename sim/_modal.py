@@ -88,6 +88,24 @@ def static_equilibrium(system: System, *, input_speed: float = 0.0, load_torque:
     ConfigError
         If the supports cannot hold the set (singular stiffness) or the
         iteration does not converge.
+
+    Examples
+    --------
+    The single-stage preset under its 300 N m load on the carrier: the
+    carrier winds up against the sun, and each planet's bearing deflects
+    tangentially; at speed the centripetal load also pushes the planets
+    outward.
+
+    >>> from planetvib.sim import load_preset, static_equilibrium
+    >>> s = load_preset("single_stage")
+    >>> q = static_equilibrium(s)
+    >>> dof = s.dof_names()
+    >>> print(f"carrier {q[dof.index('carrier.theta')] * 1e6:.2f} µrad, "
+    ...       f"p1 tangential {q[dof.index('p1.eta')] * 1e6:.3f} µm")
+    carrier -101.01 µrad, p1 tangential -3.189 µm
+    >>> q = static_equilibrium(s, input_speed=300.0)
+    >>> print(f"p1 radial {q[dof.index('p1.zeta')] * 1e6:.3f} µm")
+    p1 radial 0.371 µm
     """
     f_ext = external_load(system, input_speed, load_torque)
     nb = len(system.bearings)
@@ -175,6 +193,19 @@ class ModalResult:
     dof_names : list of str
     stiffness, mass : ndarray, shape (n_dof, n_dof)
         The matrices that were solved.
+
+    Examples
+    --------
+    >>> from planetvib.sim import load_preset, modes
+    >>> result = modes(load_preset("lin_parker_1999"))
+    >>> result.shapes.shape, result.dof_names[:3]
+    ((21, 21), ['sun.x', 'sun.y', 'sun.theta'])
+    >>> print("\\n".join(result.table().splitlines()[:5]))
+    mode        f (Hz)  kind          mult
+       1          0.00  rotational       1
+       2        727.27  translational    2
+       3        727.27  translational    2
+       4       1091.16  translational    2
     """
 
     frequencies_hz: np.ndarray
@@ -255,6 +286,19 @@ def modes(system: System, *, input_speed: float = 0.0, load_torque: float | None
     rel_tol : float
         Relative tolerance for repeated frequencies and for "no motion" of
         the central members in the classification.
+
+    Examples
+    --------
+    Lin & Parker's (1999) single-stage example (their Table 1 parameters)
+    with four planets: a rigid-body rotation (the sun is torsionally free),
+    then translational pairs, distinct rotational modes and a planet mode:
+
+    >>> from planetvib.sim import load_preset, modes
+    >>> result = modes(load_preset("lin_parker_1999"))
+    >>> [round(float(f), 1) for f in result.frequencies_hz[:7]]
+    [0.0, 727.3, 727.3, 1091.2, 1091.2, 1536.5, 1808.2]
+    >>> result.kinds[:7]
+    ['rotational', 'translational', 'translational', 'translational', 'translational', 'rotational', 'planet']
     """
     k = linearised_stiffness(system, input_speed=input_speed, load_torque=load_torque)
     m = system.mass_matrix()

@@ -48,6 +48,12 @@ def planet_set_members(system) -> dict[str, list[int]]:
 
     The order in which :func:`planet_set_patterns` takes the DFT; sets in the
     order of their first planet.
+
+    Examples
+    --------
+    >>> from planetvib.sim import load_preset, planet_set_members
+    >>> planet_set_members(load_preset("lin_parker_1999"))        # one set of four planets
+    {'p': [0, 1, 2, 3]}
     """
     planets = list(system.planets)
     sets: dict = {}
@@ -75,6 +81,21 @@ def planet_set_patterns(system, eccentricity_m, phase_rad) -> list[np.ndarray]:
         One array per planet set (in the order of the sets' first planets),
         of length N, index 0 the in-phase pattern.  Each sums to the set's
         ``sum_n E_n^2`` (Parseval).
+
+    Examples
+    --------
+    Lin & Parker's set of four planets, in µm²: one planet eccentric by 10 µm
+    spreads over every pattern; all four eccentric along their own radial
+    lines are one in-phase pattern.
+
+    >>> import numpy as np
+    >>> from planetvib.sim import load_preset, planet_set_patterns
+    >>> s = load_preset("lin_parker_1999")
+    >>> radial = np.array([s.bodies[p].angle for p in s.planets])
+    >>> [np.round(d * 1e12, 3) for d in planet_set_patterns(s, [10e-6, 0, 0, 0], radial)]
+    [array([25., 25., 25., 25.])]
+    >>> [np.round(d * 1e12, 3) for d in planet_set_patterns(s, np.full(4, 10e-6), radial)]
+    [array([400.,   0.,   0.,   0.])]
     """
     planets = list(system.planets)
     e = np.asarray(eccentricity_m, dtype=float)
@@ -101,6 +122,17 @@ def in_phase_share(system, eccentricity_m, phase_rad) -> list[float]:
     sequential pattern, 1/N on average over uniformly random phases; NaN for
     a set without eccentricity.  The part a ring sensor cannot see at low
     speed (module docstring).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from planetvib.sim import in_phase_share, load_preset
+    >>> s = load_preset("lin_parker_1999")
+    >>> radial = np.array([s.bodies[p].angle for p in s.planets])
+    >>> [round(v, 3) for v in in_phase_share(s, np.full(4, 10e-6), radial)]       # each along its radial line
+    [1.0]
+    >>> [round(v, 3) for v in in_phase_share(s, np.full(4, 10e-6), np.zeros(4))]  # all the same way
+    [0.0]
     """
     shares = []
     for d in planet_set_patterns(system, eccentricity_m, phase_rad):
@@ -151,6 +183,16 @@ def pattern_labels_of_run(labels) -> dict[str, list[float]] | None:
     in its order), ``planet_eccentricity_um`` and ``planet_phase_deg``
     (lists or their JSON text).  None when any is missing or does not fit
     the preset: a user's recording has no planets to split.
+
+    Examples
+    --------
+    >>> from planetvib.sim import pattern_labels_of_run
+    >>> labels = {"preset": "lin_parker_1999", "planets": ["p1", "p2", "p3", "p4"],
+    ...           "planet_eccentricity_um": [10.0, 0.0, 0.0, 0.0], "planet_phase_deg": "[0, 0, 0, 0]"}
+    >>> {k: [round(v, 3) for v in vals] for k, vals in pattern_labels_of_run(labels).items()}
+    {'pattern_in_phase_um': [5.0], 'pattern_sequential_um': [8.66]}
+    >>> print(pattern_labels_of_run({"preset": "lin_parker_1999"}))       # the planets' labels are missing
+    None
     """
     from planetvib.sim._system import load_preset
 

@@ -217,6 +217,21 @@ class System:
     Build it with :func:`load_preset` or :func:`load_system`.  All arrays are
     SI.  DOF ``3*i + j`` is coordinate ``j`` (x|zeta, y|eta, theta) of body
     ``i``.
+
+    Examples
+    --------
+    The single-stage preset (sun input, ring grounded, carrier output) at a
+    sun speed of 100 rad/s: the members' nominal speeds (planets relative to
+    the carrier) and the mesh frequency, Hz.
+
+    >>> from planetvib.sim import load_preset
+    >>> s = load_preset("single_stage")
+    >>> s.n_dof, s.dof_names()[:3], [m.name for m in s.meshes[:2]]
+    (18, ['sun.x', 'sun.y', 'sun.theta'], ['sun-p1', 'p1-ring'])
+    >>> {name: round(w, 3) for name, w in s.speeds(100.0).items()}
+    {'sun': 100.0, 'carrier': 25.0, 'ring': 0.0, 'p1': -75.0, 'p2': -75.0, 'p3': -75.0}
+    >>> round(float(s.mesh_frequency(0, 100.0)), 3)
+    250.669
     """
 
     name: str
@@ -390,7 +405,14 @@ def _teeth(gear) -> float:
 # ======================================================================
 
 def preset_names() -> list[str]:
-    """Names of the built-in presets (``sim/presets/*.toml``)."""
+    """Names of the built-in presets (``sim/presets/*.toml``).
+
+    Examples
+    --------
+    >>> from planetvib.sim import preset_names
+    >>> preset_names()
+    ['lin_parker_1999', 'paper_compound', 'single_stage']
+    """
     folder = resources.files("planetvib.sim") / "presets"
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
@@ -412,6 +434,28 @@ def load_preset(name: str, **overrides) -> System:
     ------
     ConfigError
         Unknown preset (the message lists the presets) or invalid content.
+
+    Examples
+    --------
+    The compound set of the eccentricity paper: ring 1 drives, ring 2 is
+    grounded, the sun is the output; 3 long and 3 short planets.
+
+    >>> from planetvib.sim import load_preset
+    >>> s = load_preset("paper_compound")
+    >>> [b.name for b in s.bodies], s.bodies[s.input_body].name, s.load_torque
+    (['sun', 'carrier', 'ring1', 'ring2', 'p1', 'p2', 'p3', 'p4', 'p5', 'p6'], 'ring1', 400.0)
+    >>> s.meshes[0].name, round(s.meshes[0].mean_stiffness / 1e8, 3)     # 1e8 N/m
+    ('sun-p1', 4.473)
+
+    Overrides: three planets instead of four, a key of the TOML by its path:
+
+    >>> s = load_preset("lin_parker_1999", planets=3, system__load_torque_nm=50.0)
+    >>> [s.bodies[i].name for i in s.planets], s.load_torque
+    (['p1', 'p2', 'p3'], 50.0)
+    >>> load_preset("paper")
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: preset: got 'paper', expected one of lin_parker_1999, paper_compound, single_stage ...
     """
     p = Path(name)
     if name.endswith(".toml") or p.is_file():
@@ -425,7 +469,23 @@ def load_preset(name: str, **overrides) -> System:
 
 
 def load_system(path: str | Path, **overrides) -> System:
-    """Load a system description from a TOML file (see :func:`load_preset`)."""
+    """Load a system description from a TOML file (see :func:`load_preset`).
+
+    Examples
+    --------
+    A description of one's own, here a copy of a preset with five planets:
+
+    >>> import pathlib, tempfile
+    >>> from importlib import resources
+    >>> from planetvib.sim import load_system
+    >>> text = (resources.files("planetvib.sim") / "presets" / "lin_parker_1999.toml").read_text()
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "five_planets.toml"
+    ...     _ = path.write_text(text.replace("count = 4", "count = 5"))
+    ...     s = load_system(path)
+    >>> [s.bodies[i].name for i in s.planets]
+    ['p1', 'p2', 'p3', 'p4', 'p5']
+    """
     path = Path(path)
     if not path.is_file():
         raise ConfigError("preset", str(path), "an existing TOML file or a preset name",
