@@ -141,6 +141,14 @@ def runout_arcsec(*, eccentricity_um: float, graduation_diameter_mm: float) -> f
     2005, p. 29): ``e`` the eccentricity of the graduation to the axis of
     rotation, um (for a bearing's radial runout, half the indicated runout);
     ``D`` the mean graduation diameter, mm.
+
+    Examples
+    --------
+    A disc of 50 mm graduation diameter mounted 5 µm off its axis:
+
+    >>> from planetvib.sim import runout_arcsec
+    >>> round(runout_arcsec(eccentricity_um=5.0, graduation_diameter_mm=50.0), 2)
+    41.25
     """
     return ECCENTRICITY_ARCSEC_PER_UM_MM * eccentricity_um / graduation_diameter_mm
 
@@ -247,6 +255,20 @@ class EncoderErrors:
     runout_phase_rad : float
         Direction ``psi`` of the graduation centre's offset on the disc,
         rad from mark 0, in the direction of travel.
+
+    Examples
+    --------
+    A perfect disc of four marks, and one whose graduation centre is offset
+    toward mark 0 by a runout of 1 mrad (the marks at 90 deg and 270 deg
+    move by -1 and +1 mrad):
+
+    >>> import numpy as np
+    >>> from planetvib.sim import EncoderErrors
+    >>> EncoderErrors.ideal(4, name="sun").mark_angles()
+    array([0.        , 1.57079633, 3.14159265, 4.71238898])
+    >>> e = EncoderErrors(name="sun", lines=4, pitch_rad=np.zeros(4), runout_rad=1e-3)
+    >>> np.round(e.mark_angles(), 6)
+    array([0.      , 1.569796, 3.141593, 4.713389])
     """
 
     name: str
@@ -346,6 +368,16 @@ def draw_encoder_errors(spec: EncoderSpec, *, seed: int) -> EncoderErrors:
     per mark, each scaled by its sigma.  So the runout does not depend on the
     line count, and changing a sigma scales the same draws (common random
     numbers across a sweep).
+
+    Examples
+    --------
+    The default 1024-line encoder on the sun, drawn for the run of seed 0
+    (the same draw on every platform):
+
+    >>> from planetvib.sim import EncoderSpec, draw_encoder_errors
+    >>> errors = draw_encoder_errors(EncoderSpec("sun"), seed=0)
+    >>> errors.lines, round(errors.pitch_rms_arcsec, 2), round(errors.runout_rad * 1e6, 2)   # arcsec, µrad
+    (1024, 12.86, 217.17)
     """
     rng = encoder_rng(seed, spec.name)
     ax, ay = rng.standard_normal(2) * (spec.runout_sigma_arcsec * ARCSEC)
@@ -492,6 +524,21 @@ def encoder_track(spec: EncoderSpec, *, t: np.ndarray, q: np.ndarray, v: np.ndar
     nominal speed the angle is mirrored, ``-(speed t + q)``, so that it
     increases, and the disc's marks (and ``runout_phase``) are numbered in
     that direction.
+
+    Examples
+    --------
+    A perfect 4-line encoder on a member turning at 10 rev/s, 0.1 rad ahead of
+    its nominal angle, for 0.1 s: an edge every 25 ms, on the 80 MHz clock.
+
+    >>> import numpy as np
+    >>> from planetvib.sim import EncoderErrors, EncoderSpec, encoder_track
+    >>> t = np.linspace(0.0, 0.1, 1001)
+    >>> track = encoder_track(EncoderSpec("sun", lines=4), t=t, q=np.full(t.size, 0.1), v=np.zeros(t.size),
+    ...                       speed_rad_s=2 * np.pi * 10.0, errors=EncoderErrors.ideal(4, name="sun"))
+    >>> track
+    EncoderTrack(name='sun', member='sun', lines_per_rev=4, 4 edges, 8e+07 Hz clock)
+    >>> np.round(track.times, 6)
+    array([0.023408, 0.048408, 0.073408, 0.098408])
     """
     if not isinstance(spec, EncoderSpec):
         raise ConfigError("spec", type(spec).__name__, "an EncoderSpec")
@@ -519,6 +566,17 @@ def encoder_labels(spec: EncoderSpec, errors: EncoderErrors) -> dict:
     ``pitch_sigma_arcsec`` and the drawn ``pitch_rms_arcsec``;
     ``runout_sigma_arcsec`` and the drawn amplitude ``runout_arcsec`` and
     direction ``runout_phase_deg`` (mark 0 = 0, direction of travel).
+
+    Examples
+    --------
+    >>> from planetvib.sim import EncoderSpec, draw_encoder_errors, encoder_labels
+    >>> spec = EncoderSpec("sun")
+    >>> labels = encoder_labels(spec, draw_encoder_errors(spec, seed=0))
+    >>> {k: round(v, 2) if isinstance(v, float) else v for k, v in labels.items()}
+    {'encoder_sun_member': 'sun', 'encoder_sun_lines': 1024, 'encoder_sun_clock_hz': 80000000.0,
+     'encoder_sun_pitch_sigma_arcsec': 12.67, 'encoder_sun_pitch_rms_arcsec': 12.86,
+     'encoder_sun_runout_sigma_arcsec': 32.15, 'encoder_sun_runout_arcsec': 44.79,
+     'encoder_sun_runout_phase_deg': -145.45}
     """
     p = f"encoder_{spec.name}_"
     return {
@@ -558,6 +616,21 @@ def encoder_tracks(system, specs, *, t: np.ndarray, q: np.ndarray, v: np.ndarray
     tracks : list of EncoderTrack
     labels : dict
         ``encoders`` (the names, in order) and every :func:`encoder_labels`.
+
+    Examples
+    --------
+    Encoders of 64 lines on the sun and the carrier of Lin & Parker's set,
+    the sun turning at 100 rad/s without vibration for 0.1 s:
+
+    >>> import numpy as np
+    >>> from planetvib.sim import EncoderSpec, encoder_tracks, load_preset
+    >>> t = np.linspace(0.0, 0.1, 1001)
+    >>> tracks, labels = encoder_tracks(load_preset("lin_parker_1999"),
+    ...                                 [EncoderSpec("sun", lines=64), EncoderSpec("carrier", lines=64)],
+    ...                                 t=t, q=np.zeros((t.size, 2)), v=np.zeros((t.size, 2)),
+    ...                                 input_speed_rad_s=100.0, seed=0)
+    >>> [(tr.name, tr.n_edges) for tr in tracks], labels["encoders"]
+    ([('sun', 101), ('carrier', 29)], ['sun', 'carrier'])
     """
     specs = list(specs)
     names = [s.name for s in specs]
