@@ -749,36 +749,12 @@ def encoder_features(
     if not (math.isfinite(sep) and sep > 0):
         raise ConfigError("min_separation", min_separation, "a separation in bins > 0 (default 1)")
     by_name = {t.name: t for t in tracks}
-    if (input_name is None) != (output_name is None):
-        raise ConfigError("input_name/output_name", (input_name, output_name),
-                          "both encoder names of the transmission error, or neither")
-    if input_name is not None:
-        for arg, nm in (("input_name", input_name), ("output_name", output_name)):
-            if nm not in by_name:
-                raise ConfigError(arg, nm, f"one of the encoders {names}")
-        if input_name == output_name:
-            raise ConfigError("output_name", output_name, "an encoder other than input_name")
-    if speed_rad_s is not None:
-        try:
-            speed = np.array(speed_rad_s, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            raise ConfigError("speed_rad_s", type(speed_rad_s).__name__,
-                              "an array of the input speed per window, rad/s") from None
-        if speed.size != W:
-            raise ConfigError("speed_rad_s", speed.size, f"one input speed per window ({W} values), rad/s")
-        with np.errstate(divide="ignore"):
-            inv_speed = np.where(speed > 0, 1.0 / speed, np.nan)
+    _check_pair(input_name, output_name, names)
+    inv_speed = _inverse_speed(speed_rad_s, W) if speed_rad_s is not None else None
     all_names = encoder_feature_names(encoders=names, n_planet_sets=len(kinematics.planet_hz),
                                       input_name=input_name, output_name=output_name,
                                       speed_twins=speed_rad_s is not None)
-    freq = {}
-    for tr in tracks:
-        if tr.member not in member_hz:
-            raise ConfigError("member_hz", sorted(member_hz), f"a frequency for member {tr.member!r} "
-                              f"(encoder {tr.name!r})", hint=f"a simulated run's label {tr.member}_hz")
-        freq[tr.name] = _check_ratio(f"member_hz[{tr.member!r}]", member_hz[tr.member],
-                                     "the member's rotation frequency in Hz")
-
+    freq = _member_frequencies(tracks, member_hz)
     if not tracks:
         reason = "the recording has no encoders"
         return EncoderFeatures(columns={}, skipped={"ias": reason, "te": reason})
@@ -790,89 +766,146 @@ def encoder_features(
     computed: list[str] = []
     skipped: dict[str, str] = {}
     ias_any = False
-
     for tr in tracks:
-        prefix = _ias_prefix(tr.name)
-        block = np.full((W, 2 + orders.size), np.nan)
-        if tr.n_edges < MIN_WINDOW_SAMPLES + 1:
-            notes.append(f"{prefix}: NaN: the encoder has {tr.n_edges} edges, fewer than one window needs "
-                         f"({MIN_WINDOW_SAMPLES + 1})")
-        else:
-            _, speed = ias(tr)
-            mid_t = 0.5 * (tr.times[1:] + tr.times[:-1])
-            ok = _covered(tr, win)
-            safe = np.where(np.isfinite(win), win, 0.0)
-            starts = np.searchsorted(mid_t, safe[:, 0], side="left")
-            stops = np.searchsorted(mid_t, safe[:, 1], side="left")
-            per_member_rev = tr.lines_per_rev  # samples per member revolution
-            member_per_carrier = freq[tr.name] / kinematics.carrier_hz
-            cycles = orders / member_per_carrier / per_member_rev  # cycles per sample
-            top_cycles = 0.5
-            # the elapsed-time average's response (ias); lines at or above 0.5 cycles are NaN anyway
-            gain = np.where(cycles < top_cycles, np.sinc(cycles), 1.0)
-            block, reasons = _window_block(speed, starts, stops, ok, cycles, top_cycles, sep, gain=gain,
-                                           scale=1.0)
-            uncovered = np.flatnonzero(reasons[:, 0] == -1)
-            if uncovered.size:
-                notes.append(f"{prefix}: NaN in {_window_list(uncovered, W)}: the encoder's edges do not span "
-                             f"the window, it misses an edge, or it holds fewer than {MIN_WINDOW_SAMPLES} "
-                             f"intervals")
-            revs = float(np.median(stops[ok] - starts[ok])) / per_member_rev / member_per_carrier \
-                if ok.any() else float("nan")
-            notes += _line_notes(prefix, sufs, reasons, top_cycles * per_member_rev * member_per_carrier, sep,
-                                 revs)
-            ias_any |= bool(np.isfinite(block[:, 0]).any())
-        for j, s in enumerate(list(_STATS) + sufs):
-            columns[f"{prefix}.{s}"] = block[:, j]
-        if speed_rad_s is not None:
-            # the lines over the input speed: one division per line (FEATURES.md, "Speed")
-            for j, s in enumerate(sufs):
-                columns[f"{prefix}.{s}.{W1_SUFFIX}"] = block[:, len(_STATS) + j] * inv_speed
+        ias_any |= _ias_family(tr, win, orders, sufs, freq[tr.name] / kinematics.carrier_hz, sep, inv_speed,
+                               columns, notes)
     if ias_any:
         computed.append("ias")
     else:
         skipped["ias"] = "no window lies within an encoder's edges: " + "; ".join(
             n for n in notes if n.startswith("enc."))
-
     if input_name is None:
         skipped["te"] = ("no input and output encoder pair: the transmission error needs an encoder on the "
                          "input member and one on the output member")
     else:
-        tin, tout = by_name[input_name], by_name[output_name]
-        prefix = _te_prefix(input_name, output_name)
-        block = np.full((W, 2 + orders.size), np.nan)
-        ratio = freq[output_name] / freq[input_name]
-        c = kinematics.carrier_hz / freq[input_name]
-        try:
-            sig = _te_signal(tin, tout, ratio=ratio, carrier_per_input=c, samples_per_rev=samples_per_rev,
-                             stacklevel=3)
-        except ConfigError as exc:
-            sig = None
-            skipped["te"] = f"the transmission error {prefix} cannot be formed: {exc}"
-        if sig is not None:
-            ok = _covered(tin, win) & _covered(tout, win)
-            safe = np.where(np.isfinite(win), win, 0.0)
-            t_lo, t_hi = tin.times[0], tin.times[-1]
-            phi = c * sig.input_angle(np.clip(safe, t_lo, t_hi))  # (W, 2) carrier angle, rad
-            k = np.ceil(phi * sig.samples_per_rev / (2 * np.pi) - 1e-9).astype(np.int64) - sig.k_first
-            starts = np.clip(k[:, 0], 0, sig.te_rad.size)
-            stops = np.clip(k[:, 1], 0, sig.te_rad.size)
-            spr = sig.samples_per_rev
-            block, reasons = _window_block(sig.te_rad, starts, stops, ok, orders / spr,
-                                           min(0.5, sig.top_order / spr), sep, gain=None, scale=_URAD)
-            uncovered = np.flatnonzero(reasons[:, 0] == -1)
-            if uncovered.size:
-                notes.append(f"{prefix}: NaN in {_window_list(uncovered, W)}: the two encoders' edges do not "
-                             f"span the window, one misses an edge, or it holds fewer than "
-                             f"{MIN_WINDOW_SAMPLES} samples")
-            revs = float(np.median(stops[ok] - starts[ok])) / spr if ok.any() else float("nan")
-            notes += _line_notes(prefix, sufs, reasons, sig.top_order, sep, revs)
-            if np.isfinite(block[:, 0]).any():
-                computed.append("te")
-            else:
-                skipped["te"] = f"no window lies within both encoders' edges ({input_name}, {output_name})"
-        for j, s in enumerate(list(_STATS) + sufs):
-            columns[f"{prefix}.{s}"] = block[:, j]
-
+        why_not = _te_family(by_name[input_name], by_name[output_name], win, orders, sufs,
+                             ratio=freq[output_name] / freq[input_name],
+                             carrier_per_input=kinematics.carrier_hz / freq[input_name],
+                             samples_per_rev=samples_per_rev, sep=sep, columns=columns, notes=notes)
+        if why_not is None:
+            computed.append("te")
+        else:
+            skipped["te"] = why_not
     assert list(columns) == all_names
     return EncoderFeatures(columns=columns, computed=tuple(computed), skipped=skipped, notes=tuple(notes))
+
+
+def _check_pair(input_name: str | None, output_name: str | None, names: list[str]) -> None:
+    """Refuse a transmission-error pair that is half given, names an unknown encoder or one encoder twice."""
+    if (input_name is None) != (output_name is None):
+        raise ConfigError("input_name/output_name", (input_name, output_name),
+                          "both encoder names of the transmission error, or neither")
+    if input_name is not None:
+        for arg, nm in (("input_name", input_name), ("output_name", output_name)):
+            if nm not in names:
+                raise ConfigError(arg, nm, f"one of the encoders {names}")
+        if input_name == output_name:
+            raise ConfigError("output_name", output_name, "an encoder other than input_name")
+
+
+def _inverse_speed(speed_rad_s, W: int) -> np.ndarray:
+    """1 / the input speed of each of the W windows, s/rad (NaN where it is unknown or not > 0)."""
+    try:
+        speed = np.array(speed_rad_s, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigError("speed_rad_s", type(speed_rad_s).__name__,
+                          "an array of the input speed per window, rad/s") from None
+    if speed.size != W:
+        raise ConfigError("speed_rad_s", speed.size, f"one input speed per window ({W} values), rad/s")
+    with np.errstate(divide="ignore"):
+        return np.where(speed > 0, 1.0 / speed, np.nan)
+
+
+def _member_frequencies(tracks: list[EncoderTrack], member_hz: Mapping[str, float]) -> dict[str, float]:
+    """Each encoder's member rotation frequency from ``member_hz``, Hz, by encoder name (checked > 0)."""
+    freq = {}
+    for tr in tracks:
+        if tr.member not in member_hz:
+            raise ConfigError("member_hz", sorted(member_hz), f"a frequency for member {tr.member!r} "
+                              f"(encoder {tr.name!r})", hint=f"a simulated run's label {tr.member}_hz")
+        freq[tr.name] = _check_ratio(f"member_hz[{tr.member!r}]", member_hz[tr.member],
+                                     "the member's rotation frequency in Hz")
+    return freq
+
+
+def _ias_family(tr: EncoderTrack, win: np.ndarray, orders: np.ndarray, sufs: list[str], member_per_carrier: float,
+                sep: float, inv_speed: np.ndarray | None, columns: dict, notes: list) -> bool:
+    """One encoder's IAS columns (and their ``.w1`` twins) into ``columns``, why some are NaN into ``notes``;
+    whether any window has them."""
+    prefix = _ias_prefix(tr.name)
+    block = np.full((win.shape[0], 2 + orders.size), np.nan)
+    W = win.shape[0]
+    any_window = False
+    if tr.n_edges < MIN_WINDOW_SAMPLES + 1:
+        notes.append(f"{prefix}: NaN: the encoder has {tr.n_edges} edges, fewer than one window needs "
+                     f"({MIN_WINDOW_SAMPLES + 1})")
+    else:
+        _, speed = ias(tr)
+        mid_t = 0.5 * (tr.times[1:] + tr.times[:-1])
+        ok = _covered(tr, win)
+        safe = np.where(np.isfinite(win), win, 0.0)
+        starts = np.searchsorted(mid_t, safe[:, 0], side="left")
+        stops = np.searchsorted(mid_t, safe[:, 1], side="left")
+        per_member_rev = tr.lines_per_rev  # samples per member revolution
+        cycles = orders / member_per_carrier / per_member_rev  # cycles per sample
+        top_cycles = 0.5
+        # the elapsed-time average's response (ias); lines at or above 0.5 cycles are NaN anyway
+        gain = np.where(cycles < top_cycles, np.sinc(cycles), 1.0)
+        block, reasons = _window_block(speed, starts, stops, ok, cycles, top_cycles, sep, gain=gain, scale=1.0)
+        uncovered = np.flatnonzero(reasons[:, 0] == -1)
+        if uncovered.size:
+            notes.append(f"{prefix}: NaN in {_window_list(uncovered, W)}: the encoder's edges do not span "
+                         f"the window, it misses an edge, or it holds fewer than {MIN_WINDOW_SAMPLES} "
+                         f"intervals")
+        revs = float(np.median(stops[ok] - starts[ok])) / per_member_rev / member_per_carrier \
+            if ok.any() else float("nan")
+        notes += _line_notes(prefix, sufs, reasons, top_cycles * per_member_rev * member_per_carrier, sep, revs)
+        any_window = bool(np.isfinite(block[:, 0]).any())
+    for j, s in enumerate(list(_STATS) + sufs):
+        columns[f"{prefix}.{s}"] = block[:, j]
+    if inv_speed is not None:
+        # the lines over the input speed: one division per line (FEATURES.md, "Speed")
+        for j, s in enumerate(sufs):
+            columns[f"{prefix}.{s}.{W1_SUFFIX}"] = block[:, len(_STATS) + j] * inv_speed
+    return any_window
+
+
+def _te_family(tin: EncoderTrack, tout: EncoderTrack, win: np.ndarray, orders: np.ndarray, sufs: list[str], *,
+               ratio: float, carrier_per_input: float, samples_per_rev, sep: float, columns: dict,
+               notes: list) -> str | None:
+    """The transmission error's columns into ``columns``, why some are NaN into ``notes``; None if any window
+    has them, else why the family is skipped."""
+    prefix = _te_prefix(tin.name, tout.name)
+    W = win.shape[0]
+    block = np.full((W, 2 + orders.size), np.nan)
+    c = carrier_per_input
+    why_not = None
+    try:
+        sig = _te_signal(tin, tout, ratio=ratio, carrier_per_input=c, samples_per_rev=samples_per_rev,
+                         stacklevel=4)
+    except ConfigError as exc:
+        sig = None
+        why_not = f"the transmission error {prefix} cannot be formed: {exc}"
+    if sig is not None:
+        ok = _covered(tin, win) & _covered(tout, win)
+        safe = np.where(np.isfinite(win), win, 0.0)
+        t_lo, t_hi = tin.times[0], tin.times[-1]
+        phi = c * sig.input_angle(np.clip(safe, t_lo, t_hi))  # (W, 2) carrier angle, rad
+        k = np.ceil(phi * sig.samples_per_rev / (2 * np.pi) - 1e-9).astype(np.int64) - sig.k_first
+        starts = np.clip(k[:, 0], 0, sig.te_rad.size)
+        stops = np.clip(k[:, 1], 0, sig.te_rad.size)
+        spr = sig.samples_per_rev
+        block, reasons = _window_block(sig.te_rad, starts, stops, ok, orders / spr,
+                                       min(0.5, sig.top_order / spr), sep, gain=None, scale=_URAD)
+        uncovered = np.flatnonzero(reasons[:, 0] == -1)
+        if uncovered.size:
+            notes.append(f"{prefix}: NaN in {_window_list(uncovered, W)}: the two encoders' edges do not "
+                         f"span the window, one misses an edge, or it holds fewer than "
+                         f"{MIN_WINDOW_SAMPLES} samples")
+        revs = float(np.median(stops[ok] - starts[ok])) / spr if ok.any() else float("nan")
+        notes += _line_notes(prefix, sufs, reasons, sig.top_order, sep, revs)
+        if not np.isfinite(block[:, 0]).any():
+            why_not = f"no window lies within both encoders' edges ({tin.name}, {tout.name})"
+    for j, s in enumerate(list(_STATS) + sufs):
+        columns[f"{prefix}.{s}"] = block[:, j]
+    return why_not

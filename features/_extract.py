@@ -57,7 +57,7 @@ import functools
 import json
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -776,16 +776,22 @@ def _bands(bands_hz) -> tuple:
     return tuple(out)
 
 
-def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channels, harmonics, bands_hz,
-             samples_per_rev, labels) -> pd.DataFrame:
+# --- the steps of the extraction ---------------------------------------------------
+
+#: why the kinematic families are skipped when there are no kinematics
+_NO_KINEMATICS = ("no kinematics: the labels have no mesh_hz/carrier_hz and none were given "
+                  "(--mesh-hz, --carrier-hz, --planet-hz, or a preset and --speed)")
+
+
+def _check_recording(recording) -> None:
+    """Refuse anything that lacks what the extraction reads of a Recording."""
     for attr in ("samples", "sample_rate", "channels", "labels", "path"):
         if not hasattr(recording, attr):
             raise ConfigError("recording", type(recording).__name__, "a planetvib.data.Recording")
-    path = recording.path
-    fs = float(recording.sample_rate)
-    sidebands = _whole("sidebands", sidebands, 0, "a whole number of sidebands >= 0")
-    harmonics = _whole("harmonics", harmonics, 1, "a whole number of mesh harmonics >= 1")
-    bands = _bands(bands_hz)
+
+
+def _channel_names(recording, channels) -> list[str]:
+    """The channels selected (``channels``: a name, a list of names, or None for all), checked."""
     if channels is None:
         names = list(recording.channels)
     else:
@@ -794,9 +800,15 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
         names = [channels] if isinstance(channels, str) else list(channels)
         for nm in names:
             if nm not in recording.channels:
-                raise ConfigError("channels", nm, f"one of {list(recording.channels)}", hint=f"in {path}")
+                raise ConfigError("channels", nm, f"one of {list(recording.channels)}", hint=f"in {recording.path}")
     if not names:
         raise ConfigError("channels", channels, "at least one channel")
+    return names
+
+
+def _channel_samples(recording, names: list[str], fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """The selected channels as (n, C) float64 and as (C, n) float32 rows; refuses too few or non-finite samples."""
+    path = recording.path
     cidx = [list(recording.channels).index(nm) for nm in names]
     x = np.asarray(recording.samples, dtype=np.float64)
     if cidx != list(range(x.shape[1])):
@@ -813,6 +825,11 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     raw, finite = _kernels.rows_float32(x)
     if not finite:
         _check_finite(path, names, x, fs)
+    return x, raw
+
+
+def _tachometer(recording) -> tuple[Any, tuple[float, float] | None]:
+    """The recording's tachometer (numeric: contiguous float64) and its (min, max); refuses NaN/Inf samples."""
     tacho = getattr(recording, "tacho", None)
     tacho_range = None
     if tacho is not None:
@@ -826,8 +843,12 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
         else:
             finite = bool(np.all(np.isfinite(tacho)))
         if not finite:
-            raise RecordingError(path, "the tachometer has NaN/Inf samples; repair it or drop it")
+            raise RecordingError(recording.path, "the tachometer has NaN/Inf samples; repair it or drop it")
+    return tacho, tacho_range
 
+
+def _labels_and_kinematics(recording, labels, kinematics) -> tuple[dict, Kinematics | None]:
+    """The recording's labels updated by ``labels`` (pattern labels added); the kinematics given, or the labels'."""
     all_labels = dict(recording.labels or {})
     if labels:
         all_labels.update(labels)
@@ -835,252 +856,334 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
     kin = kinematics if kinematics is not None else Kinematics.from_labels(all_labels)
     if kin is not None and not isinstance(kin, Kinematics):
         raise ConfigError("kinematics", type(kin).__name__, "a planetvib.features.Kinematics or None")
+    return all_labels, kin
 
-    computed = ["time", "bands", "spectral", "envelope"]
-    skipped: dict[str, str] = {}
-    nan_reasons: dict[str, str] = {}
-    attrs_windows: dict[str, Any] = {}
-    tracking = None
-    angle_ok = None  # which windows have whole revolutions for the kinematic families
 
+@dataclass(eq=False)
+class _Windows:
+    """How a recording is cut into analysis windows, and, with kinematics, their whole carrier revolutions."""
+
+    count: int  # W
+    starts: np.ndarray  # the first sample of each time window
+    length: int  # samples of every time window (5-smooth)
+    t_start: np.ndarray  # s
+    attrs: dict  # df.attrs["windows"]
+    hop: int | None = None  # samples between window starts: windows of seconds only
+    plan: Any = None  # the order tracker's plan (_tracking._AnglePlan), with kinematics
+    revs: int | None = None  # whole carrier revolutions per window of the kinematic families
+    angle_ok: np.ndarray | None = None  # which windows hold them
+    angle_start: np.ndarray | None = None  # the first of them, per window
+
+
+def _window_request(path, fs: float, kin, window_revs, window_s) -> tuple[Any, int | None]:
+    """``(window_s, revs)``: 1 s without kinematics (with a warning), else ``window_revs`` unless window_s is given.
+
+    Refuses a sample rate below twice the mesh frequency.
+    """
+    revs = None
     if kin is None:
-        reason = ("no kinematics: the labels have no mesh_hz/carrier_hz and none were given "
-                  "(--mesh-hz, --carrier-hz, --planet-hz, or a preset and --speed)")
-        skipped = {fam: reason for fam in KINEMATIC_FAMILIES}
         if window_s is None:
             window_s = DEFAULT_WINDOW_S
             warnings.warn(f"{path}: no kinematics, so no windows of {window_revs:g} carrier revolutions: "
-                          f"windows of {window_s:g} s used instead (pass window_s=)", UserWarning, stacklevel=3)
-    else:
-        if fs < 2.0 * kin.mesh_hz:
-            raise RecordingError(path, f"sample rate {fs:g} Hz is below twice the mesh frequency "
-                                       f"({kin.mesh_hz:g} Hz, so at least {2 * kin.mesh_hz:g} Hz is needed): "
-                                       f"the mesh harmonics cannot be measured; check --mesh-hz / the preset "
-                                       f"and speed, or use a recording sampled faster")
-        if window_s is None:
-            revs = _whole("window_revs", window_revs, 1, "a whole number of carrier revolutions >= 1",
-                          hint="windows shorter than one carrier revolution hold no TSA and cannot resolve "
-                               "carrier sidebands")
+                          f"windows of {window_s:g} s used instead (pass window_s=)", UserWarning, stacklevel=4)
+        return window_s, revs
+    if fs < 2.0 * kin.mesh_hz:
+        raise RecordingError(path, f"sample rate {fs:g} Hz is below twice the mesh frequency "
+                                   f"({kin.mesh_hz:g} Hz, so at least {2 * kin.mesh_hz:g} Hz is needed): "
+                                   f"the mesh harmonics cannot be measured; check --mesh-hz / the preset "
+                                   f"and speed, or use a recording sampled faster")
+    if window_s is None:
+        revs = _whole("window_revs", window_revs, 1, "a whole number of carrier revolutions >= 1",
+                      hint="windows shorter than one carrier revolution hold no TSA and cannot resolve "
+                           "carrier sidebands")
+    return window_s, revs
 
-    if window_s is not None:
+
+def _second_windows(path, fs: float, n: int, kin, window_s) -> _Windows:
+    """Windows that start every ``window_s`` seconds, each its first :func:`fast_length` samples."""
+    try:
+        ws = float(window_s)
+    except (TypeError, ValueError):
+        raise ConfigError("window_s", window_s, "a window length in s > 0") from None
+    if not (math.isfinite(ws) and ws > 0):
+        raise ConfigError("window_s", window_s, "a window length in s > 0")
+    if kin is not None and ws * kin.carrier_hz < 1.0:
+        raise ConfigError("window_s", window_s, f"a window of at least one carrier revolution "
+                                                f"({1 / kin.carrier_hz:.4g} s at {kin.carrier_hz:g} Hz)",
+                          hint="use window_revs= or a longer window_s")
+    hop = int(round(ws * fs))
+    if hop < 4:
+        raise ConfigError("window_s", window_s, f"a window of at least 4 samples ({4 / fs:g} s)")
+    # the time families use the first fast_length(hop) samples (a fast FFT length, at most ~3 % fewer)
+    length = fast_length(hop)
+    n_windows = n // hop
+    if n_windows < 1:
+        raise RecordingError(path, f"is {n / fs:.4g} s long, shorter than one window of {ws:g} s")
+    starts = np.arange(n_windows) * hop
+    return _Windows(count=n_windows, starts=starts, length=length, t_start=starts / fs,
+                    attrs={"kind": "seconds", "window_s": ws, "time_samples": length}, hop=hop)
+
+
+def _order_tracking(path, x: np.ndarray, fs: float, kin, tacho, tacho_rate, samples_per_rev, tacho_range):
+    """The order tracker's plan of the recording (:func:`_plan_angle`), its warnings re-raised with the file."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         try:
-            ws = float(window_s)
-        except (TypeError, ValueError):
-            raise ConfigError("window_s", window_s, "a window length in s > 0") from None
-        if not (math.isfinite(ws) and ws > 0):
-            raise ConfigError("window_s", window_s, "a window length in s > 0")
-        if kin is not None and ws * kin.carrier_hz < 1.0:
-            raise ConfigError("window_s", window_s, f"a window of at least one carrier revolution "
-                                                    f"({1 / kin.carrier_hz:.4g} s at {kin.carrier_hz:g} Hz)",
-                              hint="use window_revs= or a longer window_s")
-        hop = int(round(ws * fs))
-        if hop < 4:
-            raise ConfigError("window_s", window_s, f"a window of at least 4 samples ({4 / fs:g} s)")
-        # windows start every window_s; the time families use their first
-        # fast_length(hop) samples (a fast FFT length, at most ~3 % fewer)
-        length = fast_length(hop)
-        n_windows = n // hop
-        if n_windows < 1:
-            raise RecordingError(path, f"is {n / fs:.4g} s long, shorter than one window of {ws:g} s")
-        starts = np.arange(n_windows) * hop
-        t_start = starts / fs
-        attrs_windows = {"kind": "seconds", "window_s": ws, "time_samples": length}
+            plan, _ = _plan_angle(x, sample_rate=fs, kinematics=kin, tacho=tacho, tacho_rate=tacho_rate,
+                                  samples_per_rev=samples_per_rev, tacho_smoothing=9, threshold=None,
+                                  stacklevel=2, tacho_range=tacho_range)
+        except RecordingError as exc:
+            raise RecordingError(path, exc.problem) from None
+    for w in caught:
+        warnings.warn(f"{path}: {w.message}", w.category, stacklevel=4)
+    return plan
 
-    if kin is not None:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                plan, _ = _plan_angle(x, sample_rate=fs, kinematics=kin, tacho=tacho,
-                                      tacho_rate=getattr(recording, "tacho_rate", None),
-                                      samples_per_rev=samples_per_rev, tacho_smoothing=9, threshold=None,
-                                      stacklevel=2, tacho_range=tacho_range)
-            except RecordingError as exc:
-                raise RecordingError(path, exc.problem) from None
-        for w in caught:
-            warnings.warn(f"{path}: {w.message}", w.category, stacklevel=3)
-        tracking = plan
-        spr = plan.samples_per_rev
-        rt = plan.rev_times_s
-        if window_s is None:
-            n_windows = plan.n_revs // revs
-            if n_windows < 1:
-                raise RecordingError(path, f"holds {plan.n_revs} whole carrier revolutions "
-                                           f"({n / fs:.4g} s at about {kin.carrier_hz:g} Hz), fewer than one "
-                                           f"window of {revs}; use a smaller window_revs (--window-revs)")
-            bounds = rt[np.arange(n_windows + 1) * revs]
-            first = np.ceil(bounds[:-1] * fs - 1e-9).astype(np.int64)
-            last = np.ceil(bounds[1:] * fs - 1e-9).astype(np.int64)
-            length = fast_length(int(min(np.min(last - first), n - first.max())))
-            starts = first
-            t_start = bounds[:-1]
-            angle_ok = np.ones(n_windows, dtype=bool)
-            angle_start = np.arange(n_windows) * revs
-            attrs_windows = {"kind": "revolutions", "window_revs": revs, "time_samples": length}
-        else:
-            t0 = starts / fs
-            t1 = (starts + hop) / fs
-            b = np.searchsorted(rt, t0 - 1e-12, side="left")
-            e = np.searchsorted(rt, t1 + 1e-12, side="right") - 1
-            counts = e - b
-            # A window of T s holds floor(T f) or floor(T f) - 1 whole
-            # revolutions, depending on where it starts: take the smaller
-            # count of the typical windows, so that all of them have the
-            # kinematic features; only windows with fewer (before the first
-            # tachometer pulse, or slower) get NaN.
-            typical = int(np.median(counts))
-            revs = int(np.min(counts[counts >= typical - 1]))
-            if revs < 1:
-                raise ConfigError("window_s", window_s, f"windows of at least two carrier revolutions "
-                                                        f"({2 / kin.carrier_hz:.4g} s)",
-                                  "a window of T s that starts mid-revolution holds only floor(T f_c) - 1 whole "
-                                  "revolutions; or use --window-revs")
-            angle_ok = (counts >= revs) & (b + revs <= plan.n_revs)
-            angle_start = b
-            attrs_windows["window_revs"] = revs
-        attrs_windows["samples_per_rev"] = spr
 
-    C = len(names)
-    W = n_windows
-    starts = np.ascontiguousarray(starts, dtype=np.int64)
-    rows = plan.channels(x, np.float32) if kin is not None and plan.sos is not None else raw
-    n_sets = len(kin.planet_hz) if kin is not None else 0
-    # every feature as a (C, W) array; what the families need is filled chunk
-    # by chunk of windows into (C, W, k) blocks, the features computed from
-    # them once at the end
-    results: dict[str, dict[str, np.ndarray]] = {}
-    ts_all = np.full((C, W, len(_kernels.TIME_STATS)), np.nan)
-    sp_all = np.full((C, W, len(bands) + 12), np.nan)
+def _revolution_windows(path, fs: float, n: int, kin, plan, revs: int) -> _Windows:
+    """Windows of ``revs`` whole carrier revolutions; the time families take the raw samples they span."""
+    rt = plan.rev_times_s
+    n_windows = plan.n_revs // revs
+    if n_windows < 1:
+        raise RecordingError(path, f"holds {plan.n_revs} whole carrier revolutions "
+                                   f"({n / fs:.4g} s at about {kin.carrier_hz:g} Hz), fewer than one "
+                                   f"window of {revs}; use a smaller window_revs (--window-revs)")
+    bounds = rt[np.arange(n_windows + 1) * revs]
+    first = np.ceil(bounds[:-1] * fs - 1e-9).astype(np.int64)
+    last = np.ceil(bounds[1:] * fs - 1e-9).astype(np.int64)
+    # the spans differ by a few samples when the speed varies: all are cut to the shortest
+    length = fast_length(int(min(np.min(last - first), n - first.max())))
+    return _Windows(count=n_windows, starts=first, length=length, t_start=bounds[:-1],
+                    attrs={"kind": "revolutions", "window_revs": revs, "time_samples": length}, plan=plan,
+                    revs=revs, angle_ok=np.ones(n_windows, dtype=bool), angle_start=np.arange(n_windows) * revs)
 
-    if kin is not None:
-        carrier_max = float(np.max(1.0 / np.diff(rt))) if plan.n_revs else kin.carrier_hz
-        # the order tracker's passband, in orders: lines above it are NaN, and the TSA is band-limited there
-        max_order = plan.passband_hz / carrier_max
-        na = revs * spr
-        tsa_top = min(max_order, spr / 2 - 1)
-        try:
-            tsa_orders = _mesh_orders(spr, kin.mesh_order, tsa_top)
-        except ConfigError as exc:
-            tsa_orders = None
-            skipped["tsa"] = f"the TSA cannot hold the mesh harmonics: {exc}"
-        fit_warnings: dict[str, warnings.WarningMessage] = {}
-        mesh_plan = _mesh_plan(na, spr, kin, harmonics, sidebands, max_order)
-        mesh_names = list(mesh_plan.names) + [f"mesh{h}.ser" for h in range(1, harmonics + 1)]
-        n_above = int(mesh_plan.above.sum())
-    # windows per chunk: about CHUNK_ROWS rows, and a multiple of 4 rows when
-    # there are enough windows: pocketfft transforms 4 float32 rows at once
-    # in SIMD lanes, and a remainder row costs 3.7x as much
+
+def _revolutions_of_seconds(win: _Windows, fs: float, kin, plan, window_s) -> None:
+    """Give windows of seconds the whole carrier revolutions the kinematic families use (in place)."""
+    rt = plan.rev_times_s
+    t0 = win.starts / fs
+    t1 = (win.starts + win.hop) / fs
+    b = np.searchsorted(rt, t0 - 1e-12, side="left")
+    e = np.searchsorted(rt, t1 + 1e-12, side="right") - 1
+    counts = e - b
+    # A window of T s holds floor(T f) or floor(T f) - 1 whole
+    # revolutions, depending on where it starts: take the smaller
+    # count of the typical windows, so that all of them have the
+    # kinematic features; only windows with fewer (before the first
+    # tachometer pulse, or slower) get NaN.
+    typical = int(np.median(counts))
+    revs = int(np.min(counts[counts >= typical - 1]))
+    if revs < 1:
+        raise ConfigError("window_s", window_s, f"windows of at least two carrier revolutions "
+                                                f"({2 / kin.carrier_hz:.4g} s)",
+                          "a window of T s that starts mid-revolution holds only floor(T f_c) - 1 whole "
+                          "revolutions; or use --window-revs")
+    win.plan, win.revs, win.angle_start = plan, revs, b
+    win.angle_ok = (counts >= revs) & (b + revs <= plan.n_revs)
+    win.attrs["window_revs"] = revs
+
+
+@dataclass(frozen=True, eq=False)
+class _KinematicSetup:
+    """What the kinematic families need, fixed per recording: the mesh lines' fit and the TSA's orders."""
+
+    mesh: _MeshPlan
+    names: list  # the mesh family's columns: its lines, then the mesh{h}.ser ratios
+    max_order: float  # the order tracker's passband in carrier orders at the fastest revolution
+    na: int  # tracked samples per window
+    tsa_orders: Any  # the TSA's mesh orders (_tsa._mesh_orders), None if it cannot hold them
+    tsa_top: float  # the TSA's band limit, orders
+
+
+def _kinematic_setup(win: _Windows, kin, harmonics: int, sidebands: int, skipped: dict) -> _KinematicSetup:
+    """The mesh plan and the TSA's orders for the windows' revolutions (``skipped`` says if the TSA cannot be)."""
+    plan, spr, revs = win.plan, win.plan.samples_per_rev, win.revs
+    carrier_max = float(np.max(1.0 / np.diff(plan.rev_times_s))) if plan.n_revs else kin.carrier_hz
+    # the order tracker's passband, in orders: lines above it are NaN, and the TSA is band-limited there
+    max_order = plan.passband_hz / carrier_max
+    na = revs * spr
+    tsa_top = min(max_order, spr / 2 - 1)
+    try:
+        tsa_orders = _mesh_orders(spr, kin.mesh_order, tsa_top)
+    except ConfigError as exc:
+        tsa_orders = None
+        skipped["tsa"] = f"the TSA cannot hold the mesh harmonics: {exc}"
+    mesh = _mesh_plan(na, spr, kin, harmonics, sidebands, max_order)
+    names = list(mesh.names) + [f"mesh{h}.ser" for h in range(1, harmonics + 1)]
+    return _KinematicSetup(mesh=mesh, names=names, max_order=max_order, na=na, tsa_orders=tsa_orders,
+                           tsa_top=tsa_top)
+
+
+@dataclass(eq=False)
+class _Blocks:
+    """What the families need of every (channel, window), filled chunk by chunk (:func:`_fill_blocks`)."""
+
+    time_stats: np.ndarray  # (C, W, k): _kernels.time_stats
+    spectral: np.ndarray  # (C, W, nb + 12): _spectral_raw
+    coef: np.ndarray | None = None  # (C, W, 1 + 2G): the mesh fit's coefficients
+    groups: np.ndarray | None = None  # the fit's groups of lines
+    moments: np.ndarray | None = None  # (C, W, 10): the TSA's moments
+    fit_warnings: dict = field(default_factory=dict)  # the fit's warnings, by message
+
+
+def _windows_per_chunk(C: int, W: int) -> int:
+    """Windows per chunk: about CHUNK_ROWS rows, and a multiple of 4 rows when there are enough windows:
+    pocketfft transforms 4 float32 rows at once in SIMD lanes, and a remainder row costs 3.7x as much."""
     per_chunk = max(1, CHUNK_ROWS // C)
     lanes = 4 // math.gcd(C, 4)
-    per_chunk = min(-(-per_chunk // lanes) * lanes, max(W, 1))
-    coef_all = mom_all = groups = None
+    return min(-(-per_chunk // lanes) * lanes, max(W, 1))
+
+
+def _fill_blocks(raw: np.ndarray, rows: np.ndarray, win: _Windows, fs: float, bands,
+                 setup: _KinematicSetup | None) -> _Blocks:
+    """Every chunk of windows from the samples to what the families need, into (C, W, k) blocks."""
+    C, W = raw.shape[0], win.count
+    starts = np.ascontiguousarray(win.starts, dtype=np.int64)
+    blocks = _Blocks(time_stats=np.full((C, W, len(_kernels.TIME_STATS)), np.nan),
+                     spectral=np.full((C, W, len(bands) + 12), np.nan))
+    per_chunk = _windows_per_chunk(C, W)
     for w0 in range(0, W, per_chunk):
         w1 = min(W, w0 + per_chunk)
         nw = w1 - w0
-        xt = _kernels.gather_windows(raw, starts[w0:w1], length)  # row c * (w1 - w0) + w
+        xt = _kernels.gather_windows(raw, starts[w0:w1], win.length)  # row c * (w1 - w0) + w
         ts = _kernels.time_stats(xt)
-        ts_all[:, w0:w1] = ts.reshape(C, nw, -1)
-        sp_all[:, w0:w1] = _spectral_raw(xt, fs, bands, ts).reshape(C, nw, -1)
-        if kin is None:
-            continue
-        ok = np.arange(w0, w1)[angle_ok[w0:w1]]
-        if ok.size == 0:
-            continue
-        if np.all(np.diff(angle_start[ok]) == revs):
-            # consecutive windows: one stretch of the tracked signal, (C, windows * na)
-            ang = plan.resample(rows, int(angle_start[ok[0]]) * spr, ok.size * na)
-        else:
-            ang = np.empty((C, ok.size * na))
-            for i, w in enumerate(ok):
-                ang[:, i * na:(i + 1) * na] = plan.resample(rows, int(angle_start[w]) * spr, na)
-        X = _rows_fft(scipy.fft.rfft, ang.reshape(C * ok.size, na))
-        coef, groups, caught = _mesh_coef(mesh_plan, X)
-        for w in caught:
-            fit_warnings.setdefault(str(w.message), w)
-        if coef_all is None:
-            coef_all = np.full((C, W, coef.shape[1]), np.nan)
-        sel = slice(ok[0], ok[-1] + 1) if ok.size == ok[-1] - ok[0] + 1 else ok
-        coef_all[:, sel] = coef.reshape(C, ok.size, -1)
-        if tsa_orders is not None:
-            # The TSA's spectrum is every revs-th bin of the window's: bin m
-            # of the average of R revolutions is bin m R of their
-            # concatenation, divided by R.
-            # The TSA itself comes from it too, band-limited to the tracker's passband (_tsa._moments).
-            T = X[:, ::revs] * np.float32(1.0 / revs)
-            if mom_all is None:
-                mom_all = np.full((C, W, 10), np.nan)
-            mom_all[:, sel] = _moments(T, spr, tsa_orders, top=tsa_top).reshape(C, ok.size, 10)
+        blocks.time_stats[:, w0:w1] = ts.reshape(C, nw, -1)
+        blocks.spectral[:, w0:w1] = _spectral_raw(xt, fs, bands, ts).reshape(C, nw, -1)
+        if setup is not None:
+            _fill_kinematic(blocks, rows, win, setup, w0, w1)
+    return blocks
 
-    results["time"] = _from_stats(ts_all.reshape(C * W, -1), (C, W))
-    sp = _spectral_columns(sp_all, length, fs, bands)
+
+def _tracked(rows: np.ndarray, win: _Windows, ok: np.ndarray, na: int) -> np.ndarray:
+    """The order-tracked samples of the windows ``ok``, (C, ok.size * na); consecutive windows are one stretch."""
+    spr = win.plan.samples_per_rev
+    if np.all(np.diff(win.angle_start[ok]) == win.revs):
+        return win.plan.resample(rows, int(win.angle_start[ok[0]]) * spr, ok.size * na)
+    ang = np.empty((rows.shape[0], ok.size * na))
+    for i, w in enumerate(ok):
+        ang[:, i * na:(i + 1) * na] = win.plan.resample(rows, int(win.angle_start[w]) * spr, na)
+    return ang
+
+
+def _fill_kinematic(blocks: _Blocks, rows: np.ndarray, win: _Windows, setup: _KinematicSetup, w0: int,
+                    w1: int) -> None:
+    """The mesh fit's coefficients and the TSA's moments of the windows w0 .. w1 - 1 with whole revolutions."""
+    ok = np.arange(w0, w1)[win.angle_ok[w0:w1]]
+    if ok.size == 0:
+        return
+    C, W, revs = rows.shape[0], win.count, win.revs
+    X = _rows_fft(scipy.fft.rfft, _tracked(rows, win, ok, setup.na).reshape(C * ok.size, setup.na))
+    coef, blocks.groups, caught = _mesh_coef(setup.mesh, X)
+    for w in caught:
+        blocks.fit_warnings.setdefault(str(w.message), w)
+    if blocks.coef is None:
+        blocks.coef = np.full((C, W, coef.shape[1]), np.nan)
+    sel = slice(ok[0], ok[-1] + 1) if ok.size == ok[-1] - ok[0] + 1 else ok
+    blocks.coef[:, sel] = coef.reshape(C, ok.size, -1)
+    if setup.tsa_orders is not None:
+        # The TSA's spectrum is every revs-th bin of the window's: bin m
+        # of the average of R revolutions is bin m R of their
+        # concatenation, divided by R.
+        # The TSA itself comes from it too, band-limited to the tracker's passband (_tsa._moments).
+        T = X[:, ::revs] * np.float32(1.0 / revs)
+        if blocks.moments is None:
+            blocks.moments = np.full((C, W, 10), np.nan)
+        blocks.moments[:, sel] = _moments(T, win.plan.samples_per_rev, setup.tsa_orders,
+                                          top=setup.tsa_top).reshape(C, ok.size, 10)
+
+
+def _family_results(blocks: _Blocks, win: _Windows, fs: float, bands, setup: _KinematicSetup | None):
+    """Each family's named (C, W) columns from the blocks; and the mesh family's (C, W, k) block (or None)."""
+    C, W = blocks.time_stats.shape[:2]
+    results: dict[str, dict[str, np.ndarray]] = {"time": _from_stats(blocks.time_stats.reshape(C * W, -1), (C, W))}
+    sp = _spectral_columns(blocks.spectral, win.length, fs, bands)
     results["bands"] = {_band_name(lo, hi): sp[_band_name(lo, hi)] for lo, hi in bands}
     results["spectral"] = {k: sp[k] for k in _SPECTRAL}
     results["envelope"] = {k: sp[k] for k in _ENVELOPE}
-    if coef_all is not None:
-        mesh_block = _mesh_finish(mesh_plan, coef_all.reshape(C * W, -1), groups).reshape(C, W, -1)
-        results["mesh"] = {k: mesh_block[:, :, i] for i, k in enumerate(mesh_names)}
-    if mom_all is not None:
-        results["tsa_moments"] = mom_all
+    mesh_block = None
+    if blocks.coef is not None:
+        mesh_block = _mesh_finish(setup.mesh, blocks.coef.reshape(C * W, -1), blocks.groups).reshape(C, W, -1)
+        results["mesh"] = {k: mesh_block[:, :, i] for i, k in enumerate(setup.names)}
+    return results, mesh_block
 
-    if kin is not None:
-        if not angle_ok.any():
-            reason = "no window holds the whole carrier revolutions of the others"
-            skipped.update({"mesh": reason, "tsa": reason})
-        else:
-            computed.append("mesh")
-            for w in fit_warnings.values():
-                warnings.warn(f"{path}: {w.message}", w.category, stacklevel=3)
-            if n_above:
-                warnings.warn(f"{path}: {n_above} mesh lines lie above the order tracker's passband "
-                              f"({plan.passband_hz:g} Hz = order {max_order:.4g}): NaN", UserWarning, stacklevel=3)
-            # why lines are NaN, for the report (FeatureReport.families)
-            nan_reasons = _nan_reasons(mesh_plan, groups, plan.passband_hz, max_order)
-            if tsa_orders is not None:
-                frac = abs(kin.mesh_order - round(kin.mesh_order))
-                if frac > MESH_ORDER_TOLERANCE:
-                    warnings.warn(f"{path}: the mesh order {kin.mesh_order:.4g} (mesh_hz / carrier_hz) is not "
-                                  f"an integer: the TSA over the carrier revolution holds order "
-                                  f"{round(kin.mesh_order)} instead, and FM0..ER describe a smeared mesh",
-                                  UserWarning, stacklevel=3)
-                mom = results.pop("tsa_moments")  # (C, W, 10), NaN where no window
-                r2 = mom[..., 6]
-                # NA4's baseline: the residual variance averaged over this file's windows so far
-                # (windows without a TSA left out of the average)
-                valid = ~np.isnan(r2)
-                count = np.cumsum(valid, axis=1)
-                base = np.cumsum(np.where(valid, r2, 0.0), axis=1) / np.maximum(count, 1)
-                with np.errstate(invalid="ignore"):
-                    results["tsa"] = _finish(mom, base, floor=1e-12)
-                computed.append("tsa")
 
-    # the measured input speed over each window (from the input encoder, the tachometer or the nominal
-    # speed) and the mesh lines' speed-normalised twins: one division per line
-    enc_windows = _encoder_windows(rt, revs, angle_ok, angle_start) if kin is not None else None
-    if window_s is not None:
-        spans = np.column_stack([starts / fs, (starts + hop) / fs])
+def _tsa_indicators(mom: np.ndarray) -> dict[str, np.ndarray]:
+    """FM0 .. ER from the TSA's moments (C, W, 10), NA4's baseline the mean residual variance of the windows so far."""
+    r2 = mom[..., 6]
+    # NA4's baseline: the residual variance averaged over this file's windows so far
+    # (windows without a TSA left out of the average)
+    valid = ~np.isnan(r2)
+    count = np.cumsum(valid, axis=1)
+    base = np.cumsum(np.where(valid, r2, 0.0), axis=1) / np.maximum(count, 1)
+    with np.errstate(invalid="ignore"):
+        return _finish(mom, base, floor=1e-12)
+
+
+def _kinematic_outcome(path, kin, win: _Windows, setup: _KinematicSetup, blocks: _Blocks, results: dict,
+                       computed: list, skipped: dict) -> dict[str, str]:
+    """Finish the kinematic families: computed or why not, their warnings, the TSA's indicators; why lines are NaN."""
+    if not win.angle_ok.any():
+        reason = "no window holds the whole carrier revolutions of the others"
+        skipped.update({"mesh": reason, "tsa": reason})
+        return {}
+    computed.append("mesh")
+    for w in blocks.fit_warnings.values():
+        warnings.warn(f"{path}: {w.message}", w.category, stacklevel=4)
+    n_above = int(setup.mesh.above.sum())
+    if n_above:
+        warnings.warn(f"{path}: {n_above} mesh lines lie above the order tracker's passband "
+                      f"({win.plan.passband_hz:g} Hz = order {setup.max_order:.4g}): NaN", UserWarning, stacklevel=4)
+    # why lines are NaN, for the report (FeatureReport.families)
+    nan_reasons = _nan_reasons(setup.mesh, blocks.groups, win.plan.passband_hz, setup.max_order)
+    if setup.tsa_orders is not None:
+        frac = abs(kin.mesh_order - round(kin.mesh_order))
+        if frac > MESH_ORDER_TOLERANCE:
+            warnings.warn(f"{path}: the mesh order {kin.mesh_order:.4g} (mesh_hz / carrier_hz) is not "
+                          f"an integer: the TSA over the carrier revolution holds order "
+                          f"{round(kin.mesh_order)} instead, and FM0..ER describe a smeared mesh",
+                          UserWarning, stacklevel=4)
+        results["tsa"] = _tsa_indicators(blocks.moments)  # NaN where no window
+        computed.append("tsa")
+    return nan_reasons
+
+
+def _window_speed(recording, all_labels: dict, kin, win: _Windows, fs: float, tacho, tacho_range):
+    """The input member's mean speed over each window (:func:`_input_speed`) and its sources; and the windows'
+    whole carrier revolutions as (start, end) times, the encoder families' windows (None without kinematics)."""
+    plan = win.plan
+    enc_windows = _encoder_windows(plan.rev_times_s, win.revs, win.angle_ok, win.angle_start) \
+        if kin is not None else None
+    if win.hop is not None:
+        starts = np.ascontiguousarray(win.starts, dtype=np.int64)
+        spans = np.column_stack([starts / fs, (starts + win.hop) / fs])
     else:
         spans = enc_windows.copy()
     on_revs = None
     if enc_windows is not None:
         on_revs = np.isfinite(enc_windows).all(axis=1)
         spans[on_revs] = enc_windows[on_revs]
-    encoder = _input_encoder(recording, all_labels)
     tacho_edges = None
     rate = getattr(recording, "tacho_rate", None)
     if (tacho is not None and np.size(tacho) > 0 and rate is not None and float(rate) > 0
-            and not (tracking is not None and tracking.source == "tacho" and on_revs.all())):
+            and not (plan is not None and plan.source == "tacho" and on_revs.all())):
         tacho_edges = _edge_times(np.asarray(tacho, dtype=np.float64).ravel(), float(rate), None, tacho_range)
-    speed, speed_sources = _input_speed(spans, encoder=encoder, plan=tracking, revs=revs if kin is not None else None,
-                                        on_revs=on_revs, kin=kin, tacho_edges=tacho_edges,
-                                        nominal=_nominal_speed(kin, all_labels))
-    if "mesh" in results:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_w2 = 1.0 / (speed * speed)
-        # one product for the whole (C, W, lines) block; the columns are views of it
-        twins = mesh_block[:, :, : len(mesh_plan.names)] * inv_w2[None, :, None]
-        results["mesh"].update({f"{name}.{W2_SUFFIX}": twins[:, :, i] for i, name in enumerate(mesh_plan.names)})
+    speed, sources = _input_speed(spans, encoder=_input_encoder(recording, all_labels), plan=plan, revs=win.revs,
+                                  on_revs=on_revs, kin=kin, tacho_edges=tacho_edges,
+                                  nominal=_nominal_speed(kin, all_labels))
+    return speed, sources, enc_windows
 
-    cols_out: dict[str, Any] = {"file": [str(path)] * W, "window": np.arange(W, dtype=np.int64),
-                                "t_start_s": np.asarray(t_start, dtype=np.float64)}
+
+def _add_w2_twins(mesh: dict, mesh_block: np.ndarray, plan: _MeshPlan, speed: np.ndarray) -> None:
+    """The mesh lines' speed-normalised twins ``<line>.w2``, the lines over the speed squared, into ``mesh``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_w2 = 1.0 / (speed * speed)
+    # one product for the whole (C, W, lines) block; the columns are views of it
+    twins = mesh_block[:, :, : len(plan.names)] * inv_w2[None, :, None]
+    mesh.update({f"{name}.{W2_SUFFIX}": twins[:, :, i] for i, name in enumerate(plan.names)})
+
+
+def _feature_columns(names: list[str], results: dict, computed: list, speed: np.ndarray, *, harmonics: int,
+                     sidebands: int, n_sets: int, bands) -> dict[str, np.ndarray]:
+    """The feature columns in :func:`feature_names` order: the speed, then channel by channel, family by family."""
     feats: dict[str, np.ndarray] = {SPEED_FEATURE: speed}
     suffixes = {fam: _family_suffixes(fam, harmonics=harmonics, sidebands=sidebands, n_planet_sets=n_sets,
                                       bands_hz=bands) for fam in FAMILIES if fam in results and fam in computed}
@@ -1089,21 +1192,36 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
             store = results[fam]
             for s_ in sufs:
                 feats[f"{ch}.{s_}"] = store[s_][ci_]
+    return feats
+
+
+def _id_and_label_columns(path, win: _Windows, all_labels: dict, feats: dict) -> dict[str, Any]:
+    """``file``, ``window``, ``t_start_s`` and a column per label (renamed where it clashes with another)."""
+    W = win.count
+    cols_out: dict[str, Any] = {"file": [str(path)] * W, "window": np.arange(W, dtype=np.int64),
+                                "t_start_s": np.asarray(win.t_start, dtype=np.float64)}
     for key, value in all_labels.items():
         name = label_column(key, taken=feats.keys() | cols_out.keys() | set(_RESERVED))
         cols_out[name] = [_label_value(value)] * W
+    return cols_out
+
+
+def _frame(cols_out: dict, feats: dict, enc: EncoderFeatures, W: int) -> pd.DataFrame:
+    """The table: the id and label columns, the features and the encoder features, each set as one block."""
     # one float block for the features: far cheaper than a column at a time
     block = np.empty((W, len(feats)))
     for j, v in enumerate(feats.values()):
         block[:, j] = v
-    enc = _encoder_block(recording, all_labels, kin, enc_windows, speed)
     enc_block = np.empty((W, len(enc.columns)))
     for j, v in enumerate(enc.columns.values()):
         enc_block[:, j] = v
-    df = pd.concat([pd.DataFrame(cols_out), pd.DataFrame(block, columns=list(feats)),
-                    pd.DataFrame(enc_block, columns=list(enc.columns))], axis=1)
-    feats.update(enc.columns)
-    skipped.update(enc.skipped)
+    return pd.concat([pd.DataFrame(cols_out), pd.DataFrame(block, columns=list(feats)),
+                      pd.DataFrame(enc_block, columns=list(enc.columns))], axis=1)
+
+
+def _set_attrs(df: pd.DataFrame, *, computed: list, skipped: dict, enc: EncoderFeatures, nan_reasons: dict, kin,
+               win: _Windows, speed_sources: dict, features: list) -> None:
+    """``df.attrs``: the families computed and skipped, the kinematics, the tracking, the windows, the speed."""
     df.attrs["families"] = {"computed": [f for f in FAMILIES if f in computed] + list(enc.computed),
                             "skipped": skipped}
     if enc.notes:
@@ -1112,9 +1230,63 @@ def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channel
         # {mesh feature: why it is NaN in every window} (every channel alike)
         df.attrs["families"]["nan"] = nan_reasons
     df.attrs["kinematics"] = None if kin is None else kin.to_dict()
-    df.attrs["order_tracking"] = None if tracking is None else tracking.source
-    df.attrs["windows"] = attrs_windows
+    df.attrs["order_tracking"] = None if win.plan is None else win.plan.source
+    df.attrs["windows"] = win.attrs
     # where input.speed_rad_s came from: windows per source ("encoder <name>", "tachometer", "nominal", "none")
     df.attrs["speed"] = {"feature": SPEED_FEATURE, "sources": speed_sources}
-    df.attrs["features"] = list(feats)
+    df.attrs["features"] = features
+
+
+def _extract(recording, *, kinematics, window_revs, window_s, sidebands, channels, harmonics, bands_hz,
+             samples_per_rev, labels) -> pd.DataFrame:
+    """The work of :func:`extract_features`: check, cut the windows, compute the families, assemble the table."""
+    _check_recording(recording)
+    path = recording.path
+    fs = float(recording.sample_rate)
+    sidebands = _whole("sidebands", sidebands, 0, "a whole number of sidebands >= 0")
+    harmonics = _whole("harmonics", harmonics, 1, "a whole number of mesh harmonics >= 1")
+    bands = _bands(bands_hz)
+    names = _channel_names(recording, channels)
+    x, raw = _channel_samples(recording, names, fs)
+    n = x.shape[0]
+    tacho, tacho_range = _tachometer(recording)
+    all_labels, kin = _labels_and_kinematics(recording, labels, kinematics)
+
+    computed = ["time", "bands", "spectral", "envelope"]
+    skipped: dict[str, str] = {fam: _NO_KINEMATICS for fam in KINEMATIC_FAMILIES} if kin is None else {}
+    window_s, revs = _window_request(path, fs, kin, window_revs, window_s)
+    win = _second_windows(path, fs, n, kin, window_s) if window_s is not None else None
+    setup = None
+    if kin is not None:
+        plan = _order_tracking(path, x, fs, kin, tacho, getattr(recording, "tacho_rate", None), samples_per_rev,
+                               tacho_range)
+        if win is None:
+            win = _revolution_windows(path, fs, n, kin, plan, revs)
+        else:
+            _revolutions_of_seconds(win, fs, kin, plan, window_s)
+        win.attrs["samples_per_rev"] = plan.samples_per_rev
+        setup = _kinematic_setup(win, kin, harmonics, sidebands, skipped)
+
+    # what the families need, filled chunk by chunk of windows into (C, W, k) blocks; the features from them
+    rows = win.plan.channels(x, np.float32) if kin is not None and win.plan.sos is not None else raw
+    blocks = _fill_blocks(raw, rows, win, fs, bands, setup)
+    results, mesh_block = _family_results(blocks, win, fs, bands, setup)
+    nan_reasons = {}
+    if kin is not None:
+        nan_reasons = _kinematic_outcome(path, kin, win, setup, blocks, results, computed, skipped)
+
+    # the measured input speed over each window and the mesh lines' speed-normalised twins
+    speed, speed_sources, enc_windows = _window_speed(recording, all_labels, kin, win, fs, tacho, tacho_range)
+    if "mesh" in results:
+        _add_w2_twins(results["mesh"], mesh_block, setup.mesh, speed)
+
+    feats = _feature_columns(names, results, computed, speed, harmonics=harmonics, sidebands=sidebands,
+                             n_sets=len(kin.planet_hz) if kin is not None else 0, bands=bands)
+    cols_out = _id_and_label_columns(path, win, all_labels, feats)
+    enc = _encoder_block(recording, all_labels, kin, enc_windows, speed)
+    df = _frame(cols_out, feats, enc, win.count)
+    feats.update(enc.columns)
+    skipped.update(enc.skipped)
+    _set_attrs(df, computed=computed, skipped=skipped, enc=enc, nan_reasons=nan_reasons, kin=kin, win=win,
+               speed_sources=speed_sources, features=list(feats))
     return df

@@ -421,64 +421,15 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
     to ``stacklevel``.  ``tacho_range``: the tachometer's (min, max), if
     the caller has them.
     """
-    if not isinstance(kinematics, Kinematics):
-        raise ConfigError("kinematics", type(kinematics).__name__, "a planetvib.features.Kinematics")
-    fs = float(sample_rate)
-    if not (math.isfinite(fs) and fs > 0):
-        raise ConfigError("sample_rate", sample_rate, "a finite rate > 0 in Hz")
-    x = np.asarray(samples, dtype=np.float64)
-    if x.ndim == 1:
-        x = x[:, None]
-    if x.ndim != 2 or x.shape[0] < 4:
-        raise ConfigError("samples", x.shape, "an array of shape (n >= 4,) or (n >= 4, n_channels)")
+    fs, x, smoothing = _checked_signal(samples, sample_rate=sample_rate, kinematics=kinematics,
+                                       tacho_smoothing=tacho_smoothing, samples_per_rev=samples_per_rev)
     n = x.shape[0]
-    if not kinematics.carrier_hz < 0.5 * fs:
-        raise ConfigError("carrier_hz", kinematics.carrier_hz, f"a carrier frequency below the recording's Nyquist "
-                          f"frequency, {0.5 * fs:g} Hz", "a carrier revolution shorter than two samples cannot be "
-                          "order-tracked: check the kinematics (speed_rad_s, the preset or carrier_hz)")
-    smoothing = int(tacho_smoothing)
-    if smoothing > 1 and (smoothing < 5 or smoothing % 2 == 0):
-        raise ConfigError("tacho_smoothing", tacho_smoothing, "an odd number of pulses >= 5, or 0 for none")
-    if samples_per_rev is not None:
-        spr_user = int(samples_per_rev)
-        if spr_user != samples_per_rev or spr_user < MIN_SAMPLES_PER_REV:
-            raise ConfigError("samples_per_rev", samples_per_rev, f"an integer >= {MIN_SAMPLES_PER_REV}")
-
     edges = None
     if tacho is not None:
-        if tacho_rate is None or not float(tacho_rate) > 0:
-            raise ConfigError("tacho_rate", tacho_rate, "the tachometer's sample rate in Hz (> 0)")
-        ratio = kinematics.carrier_per_input
-        if ratio is None:
-            warnings.warn("the recording has a tachometer but the kinematics give no input_hz (the frequency "
-                          "of the member the tachometer sees): order tracking uses the nominal carrier speed "
-                          f"{kinematics.carrier_hz:g} Hz instead (give --speed or a preset to use the tachometer)",
-                          UserWarning, stacklevel=stacklevel)
-        else:
-            edges = _edge_times(np.asarray(tacho, dtype=np.float64).ravel(), float(tacho_rate), threshold,
-                                tacho_range)
-            if edges is None or edges.size < 3:
-                found = "no pulses" if edges is None else f"{edges.size} pulse(s)"
-                warnings.warn(f"the tachometer shows {found} (3 needed): order tracking uses the nominal "
-                              f"carrier speed {kinematics.carrier_hz:g} Hz instead", UserWarning, stacklevel=stacklevel)
-                edges = None
-
+        edges = _usable_edges(tacho, tacho_rate, kinematics, threshold, tacho_range, stacklevel=stacklevel + 1)
     if edges is not None:
         ratio = kinematics.carrier_per_input
-        k = np.arange(edges.size, dtype=np.float64)
-        t_k = edges
-        if smoothing > 1 and edges.size >= smoothing:
-            t_k = scipy.signal.savgol_filter(edges, smoothing, 2, mode="interp")
-        measured = (edges.size - 1) / (edges[-1] - edges[0])
-        if abs(measured / kinematics.input_hz - 1.0) > SPEED_MISMATCH:
-            warnings.warn(f"the tachometer gives an input frequency of {measured:.4g} Hz, the kinematics "
-                          f"{kinematics.input_hz:.4g} Hz: orders follow the tachometer and the kinematic "
-                          f"ratios, so check the preset, speed or --mesh-hz / --carrier-hz",
-                          UserWarning, stacklevel=stacklevel)
-        spline = scipy.interpolate.CubicSpline(k, t_k)
-        if np.any(np.diff(t_k) <= 0):
-            raise RecordingError("tachometer", "pulse times do not increase after smoothing; "
-                                 "pass tacho_smoothing=0 or check the tachometer threshold")
+        spline, t_k = _edge_spline(edges, kinematics, smoothing, stacklevel=stacklevel + 1)
         n_revs = int(math.floor((edges.size - 1) * ratio + 1e-9))
         carrier_min = ratio / float(np.max(np.diff(t_k)))
         source = "tacho"
@@ -496,17 +447,7 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
                              f"{source} speed)")
 
     spr = _default_samples_per_rev(fs, carrier_min) if samples_per_rev is None else int(samples_per_rev)
-    angular_rate = spr * carrier_min  # slowest angular sampling, samples/s
-    sos = None
-    passband = PASSBAND * 0.5 * fs
-    if angular_rate < fs * (1 - 1e-9):
-        cutoff = 0.8 * 0.5 * angular_rate
-        warnings.warn(f"samples_per_rev={spr} samples the slowest revolution at {angular_rate:.4g} samples/s, "
-                      f"below the recording's {fs:g} Hz: low-passing at {cutoff:.4g} Hz first to avoid aliasing",
-                      UserWarning, stacklevel=stacklevel)
-        sos = scipy.signal.butter(8, cutoff, fs=fs, output="sos")
-        # sosfiltfilt's gain 1 / (1 + (f / cutoff)^16) is within 1 % up to 0.78 cutoff
-        passband = min(passband, 0.78 * cutoff)
+    sos, passband = _anti_alias(fs, spr, carrier_min, stacklevel=stacklevel + 1)
     if edges is not None:
         coef = np.ascontiguousarray(spline.c)
         step = 1.0 / (spr * ratio)  # time of carrier angle 2 pi j / spr: input revolution j / (spr ratio)
@@ -519,3 +460,86 @@ def _plan_angle(samples, *, sample_rate, kinematics, tacho, tacho_rate, samples_
     plan = _AnglePlan(samples_per_rev=spr, n_revs=n_revs, source=source, sample_rate=fs, n_samples=n, coef=coef,
                       step=step, rev_times_s=rev_times, sos=sos, passband_hz=passband)
     return plan, x
+
+
+def _checked_signal(samples, *, sample_rate, kinematics, tacho_smoothing, samples_per_rev):
+    """The arguments of order tracking checked: ``(fs, x, smoothing)``, x the signal as (n, C) float64."""
+    if not isinstance(kinematics, Kinematics):
+        raise ConfigError("kinematics", type(kinematics).__name__, "a planetvib.features.Kinematics")
+    fs = float(sample_rate)
+    if not (math.isfinite(fs) and fs > 0):
+        raise ConfigError("sample_rate", sample_rate, "a finite rate > 0 in Hz")
+    x = np.asarray(samples, dtype=np.float64)
+    if x.ndim == 1:
+        x = x[:, None]
+    if x.ndim != 2 or x.shape[0] < 4:
+        raise ConfigError("samples", x.shape, "an array of shape (n >= 4,) or (n >= 4, n_channels)")
+    if not kinematics.carrier_hz < 0.5 * fs:
+        raise ConfigError("carrier_hz", kinematics.carrier_hz, f"a carrier frequency below the recording's Nyquist "
+                          f"frequency, {0.5 * fs:g} Hz", "a carrier revolution shorter than two samples cannot be "
+                          "order-tracked: check the kinematics (speed_rad_s, the preset or carrier_hz)")
+    smoothing = int(tacho_smoothing)
+    if smoothing > 1 and (smoothing < 5 or smoothing % 2 == 0):
+        raise ConfigError("tacho_smoothing", tacho_smoothing, "an odd number of pulses >= 5, or 0 for none")
+    if samples_per_rev is not None:
+        spr_user = int(samples_per_rev)
+        if spr_user != samples_per_rev or spr_user < MIN_SAMPLES_PER_REV:
+            raise ConfigError("samples_per_rev", samples_per_rev, f"an integer >= {MIN_SAMPLES_PER_REV}")
+    return fs, x, smoothing
+
+
+def _usable_edges(tacho, tacho_rate, kinematics: Kinematics, threshold, tacho_range, *,
+                  stacklevel: int) -> np.ndarray | None:
+    """The tachometer's edge times if order tracking can follow them (3 pulses or more, and an ``input_hz``);
+    else None, with a warning (at ``stacklevel``) that the nominal speed is used."""
+    if tacho_rate is None or not float(tacho_rate) > 0:
+        raise ConfigError("tacho_rate", tacho_rate, "the tachometer's sample rate in Hz (> 0)")
+    if kinematics.carrier_per_input is None:
+        warnings.warn("the recording has a tachometer but the kinematics give no input_hz (the frequency "
+                      "of the member the tachometer sees): order tracking uses the nominal carrier speed "
+                      f"{kinematics.carrier_hz:g} Hz instead (give --speed or a preset to use the tachometer)",
+                      UserWarning, stacklevel=stacklevel)
+        return None
+    edges = _edge_times(np.asarray(tacho, dtype=np.float64).ravel(), float(tacho_rate), threshold, tacho_range)
+    if edges is None or edges.size < 3:
+        found = "no pulses" if edges is None else f"{edges.size} pulse(s)"
+        warnings.warn(f"the tachometer shows {found} (3 needed): order tracking uses the nominal "
+                      f"carrier speed {kinematics.carrier_hz:g} Hz instead", UserWarning, stacklevel=stacklevel)
+        return None
+    return edges
+
+
+def _edge_spline(edges: np.ndarray, kinematics: Kinematics, smoothing: int, *, stacklevel: int):
+    """The cubic spline of the (smoothed) edge times against the pulse number, and those times; warns (at
+    ``stacklevel``) when the tachometer's mean speed differs from ``input_hz`` by more than SPEED_MISMATCH."""
+    k = np.arange(edges.size, dtype=np.float64)
+    t_k = edges
+    if smoothing > 1 and edges.size >= smoothing:
+        t_k = scipy.signal.savgol_filter(edges, smoothing, 2, mode="interp")
+    measured = (edges.size - 1) / (edges[-1] - edges[0])
+    if abs(measured / kinematics.input_hz - 1.0) > SPEED_MISMATCH:
+        warnings.warn(f"the tachometer gives an input frequency of {measured:.4g} Hz, the kinematics "
+                      f"{kinematics.input_hz:.4g} Hz: orders follow the tachometer and the kinematic "
+                      f"ratios, so check the preset, speed or --mesh-hz / --carrier-hz",
+                      UserWarning, stacklevel=stacklevel)
+    spline = scipy.interpolate.CubicSpline(k, t_k)
+    if np.any(np.diff(t_k) <= 0):
+        raise RecordingError("tachometer", "pulse times do not increase after smoothing; "
+                             "pass tacho_smoothing=0 or check the tachometer threshold")
+    return spline, t_k
+
+
+def _anti_alias(fs: float, spr: int, carrier_min: float, *, stacklevel: int) -> tuple[np.ndarray | None, float]:
+    """The low-pass that ``spr`` samples per revolution need first (or None) and the tracker's passband, Hz."""
+    angular_rate = spr * carrier_min  # slowest angular sampling, samples/s
+    sos = None
+    passband = PASSBAND * 0.5 * fs
+    if angular_rate < fs * (1 - 1e-9):
+        cutoff = 0.8 * 0.5 * angular_rate
+        warnings.warn(f"samples_per_rev={spr} samples the slowest revolution at {angular_rate:.4g} samples/s, "
+                      f"below the recording's {fs:g} Hz: low-passing at {cutoff:.4g} Hz first to avoid aliasing",
+                      UserWarning, stacklevel=stacklevel)
+        sos = scipy.signal.butter(8, cutoff, fs=fs, output="sos")
+        # sosfiltfilt's gain 1 / (1 + (f / cutoff)^16) is within 1 % up to 0.78 cutoff
+        passband = min(passband, 0.78 * cutoff)
+    return sos, passband
