@@ -105,6 +105,19 @@ def grouped_folds(y, groups, *, n_splits: int = 5, random_state: int = 0,
     ------
     ConfigError
         When a class has fewer than two groups.
+
+    Examples
+    --------
+    Two classes of three runs each, two windows a run:
+
+    >>> import numpy as np
+    >>> y = np.repeat([0, 0, 0, 1, 1, 1], 2)
+    >>> runs = np.repeat(["a", "b", "c", "d", "e", "f"], 2)
+    >>> folds = grouped_folds(y, runs, n_splits=3)
+    >>> [sorted(set(runs[test].tolist())) for _, test in folds]      # each run tested once, each fold both classes
+    [['a', 'f'], ['c', 'd'], ['b', 'e']]
+    >>> all(not set(runs[train]) & set(runs[test]) for train, test in folds)   # no run on both sides
+    True
     """
     if int(n_splits) < 2:
         raise ConfigError("n_splits", n_splits, "an integer >= 2")

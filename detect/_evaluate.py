@@ -529,6 +529,34 @@ def evaluate(df: pd.DataFrame, *, model: str | TrainedModel = "auto", target: st
         run inside or outside it (or one class outside it); runs whose
         speeds fall in one bin; a table without speeds.  All before any
         model is fitted.
+
+    Examples
+    --------
+    Six recordings of a rig, four windows each, labelled by a ``condition``
+    column of the user's labels; the recording (``file``) is the group:
+
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> rng = np.random.default_rng(0)
+    >>> table = pd.DataFrame({"file": np.repeat([f"rig{i}.csv" for i in range(6)], 4),
+    ...                       "condition": ["healthy"] * 12 + ["worn"] * 12})
+    >>> table["ring2.tan0.rms"] = np.where(table["condition"] == "worn", 2.0, 1.0) + rng.normal(0.0, 0.2, 24)
+    >>> table["ring2.tan0.kurtosis"] = rng.normal(3.0, 0.2, 24)
+    >>> rep = evaluate(table, model="logreg", target="condition", n_splits=3)
+    >>> rep["classes"], rep["group_column"], rep["n_splits"]
+    (['healthy', 'worn'], 'file', 3)
+    >>> round(rep["balanced_accuracy"], 3), rep["confusion_matrix"], rep["per_file"]["balanced_accuracy"]
+    (0.958, [[12, 0], [1, 11]], 1.0)
+    >>> print(rep["splitter"])
+    StratifiedGroupKFold(n_splits=3, shuffle=True, random_state=0) with 'file' as the group: no group in both
+    the training and the test rows of a fold
+
+    A simulated dataset's table (``eccentricity_um``, ``dataset_seed``,
+    speeds) adds the severity classes, the regressor's ``mae_um``, the
+    held-out seeds and, asked for, the speed figures:
+
+    >>> rep = evaluate(features, model="auto", leave_speed_out=True,
+    ...                report_dir="report")  # doctest: +SKIP
     """
     band = check_band(held_out_speeds)
     n_bins = check_bins(leave_speed_out)
@@ -721,7 +749,39 @@ def _evaluate(p: Prepared, est, reg_est, name, source, *, k_sel, n_splits, allow
 
 # ------------------------------------------------------------------ report files
 def plot_confusion(rep: dict, *, ax=None):
-    """The confusion matrix of a report (rows true, columns predicted); returns the figure."""
+    """The confusion matrix of a report (rows true, columns predicted); returns the figure.
+
+    Parameters
+    ----------
+    rep : dict
+        A report of :func:`evaluate` with a headline figure; the plot reads
+        ``classes``, ``confusion_matrix``, ``target``, ``model`` and
+        ``balanced_accuracy``.
+    ax : matplotlib.axes.Axes, optional
+        Draw there; by default on a new :class:`matplotlib.figure.Figure`
+        (no pyplot, no window).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Each cell shaded by its fraction of the true class and labelled
+        with its count of windows.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> rep = {"classes": ["healthy", "worn"], "confusion_matrix": [[12, 0], [1, 11]], "target": "condition",
+    ...        "model": "logreg", "balanced_accuracy": 0.958}
+    >>> fig = plot_confusion(rep)
+    >>> print(fig.axes[0].get_title())
+    condition (logreg), grouped CV
+    balanced accuracy 0.958
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     fig.savefig(Path(folder) / "confusion_matrix.png")
+    ...     print(sorted(p.name for p in Path(folder).iterdir()))
+    ['confusion_matrix.png']
+    """
     from matplotlib.figure import Figure
 
     cm = np.asarray(rep["confusion_matrix"], dtype=float)
@@ -753,7 +813,39 @@ _f = figure_text
 
 
 def report_markdown(rep: dict) -> str:
-    """The report as Markdown tables."""
+    """The report as Markdown tables: the headline figures, per class, the confusion matrix, then each figure
+    the report holds (per level, cross-speed, SNR, held-out seeds, sensor sets, speed) and the notes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> rng = np.random.default_rng(0)
+    >>> table = pd.DataFrame({"file": np.repeat([f"rig{i}.csv" for i in range(6)], 4),
+    ...                       "condition": ["healthy"] * 12 + ["worn"] * 12})
+    >>> table["ring2.tan0.rms"] = np.where(table["condition"] == "worn", 2.0, 1.0) + rng.normal(0.0, 0.2, 24)
+    >>> table["ring2.tan0.kurtosis"] = rng.normal(3.0, 0.2, 24)
+    >>> rep = evaluate(table, model="logreg", target="condition", n_splits=3)
+    >>> print(report_markdown(rep))
+    # Evaluation: condition with logreg
+    <BLANKLINE>
+    - rows: 24, groups (file): 6
+    - model: named by the user
+    - sensors: all (2 features)
+    - splitter: StratifiedGroupKFold(n_splits=3, shuffle=True, random_state=0) with 'file' as the group: ...
+    <BLANKLINE>
+    | figure | grouped | leaky (window-random) |
+    | --- | --- | --- |
+    | balanced accuracy | 0.958 | 0.958 |
+    | macro-F1 | 0.958 | 0.958 |
+    | balanced accuracy of file verdicts (6 files) | 1.000 | |
+    ...
+    | true \\ predicted | healthy | worn |
+    | --- | --- | --- |
+    | healthy | 12 | 0 |
+    | worn | 1 | 11 |
+    ...
+    """
     L = [f"# Evaluation: {rep['target']} with {rep['model']}", ""]
     L += [f"- rows: {rep['n_rows']}, groups ({rep['group_column']}): {rep['n_groups']}",
           f"- model: {rep['model_source'] or rep['model']}"]
@@ -859,7 +951,27 @@ def _sensor_table(sets: dict) -> list[str]:
 
 def write_report(rep: dict, report_dir) -> list[Path]:
     """Write ``report.json``, ``report.md``, (with a headline) ``confusion_matrix.png`` and (with a speed
-    evaluation) ``speed.png`` atomically; returns the paths written."""
+    evaluation) ``speed.png`` atomically; returns the paths written.
+
+    ``report_dir`` is made if it does not exist (a file of that name is a
+    :class:`~planetvib.errors.ConfigError`).  ``evaluate(...,
+    report_dir=)`` calls it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> rng = np.random.default_rng(0)
+    >>> table = pd.DataFrame({"file": np.repeat([f"rig{i}.csv" for i in range(6)], 4),
+    ...                       "condition": ["healthy"] * 12 + ["worn"] * 12})
+    >>> table["ring2.tan0.rms"] = np.where(table["condition"] == "worn", 2.0, 1.0) + rng.normal(0.0, 0.2, 24)
+    >>> table["ring2.tan0.kurtosis"] = rng.normal(3.0, 0.2, 24)
+    >>> rep = evaluate(table, model="logreg", target="condition", n_splits=3)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     print([p.name for p in write_report(rep, Path(folder) / "report")])
+    ['confusion_matrix.png', 'report.json', 'report.md']
+    """
     from planetvib._io import atomic_path, save_figure
 
     d = Path(report_dir)

@@ -529,6 +529,42 @@ def plot_speed(rep: dict, *, ax=None):
     (hollow markers: extrapolation); the held-out band is shaded, with its
     figures by speed inside it (squares, dashed).  The dotted line is
     chance (one over the classes).
+
+    Parameters
+    ----------
+    rep : dict
+        A report of :func:`~planetvib.detect.evaluate` with
+        ``held_out_speeds`` or ``leave_speed_out``; the plot reads
+        ``speed["leave_speed_out"]`` (each bin's ``speed_rad_s``,
+        ``balanced_accuracy``, ``extrapolation`` and ``sensor_sets``),
+        ``speed["held_out"]``, ``classes``, ``sensors``, ``target`` and
+        ``model``.
+    ax : matplotlib.axes.Axes, optional
+        Draw there; by default on a new :class:`matplotlib.figure.Figure`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    Three speed bins held out in turn, the outer two beyond the training
+    speeds of their turn (the figures as ``evaluate(..., leave_speed_out=3)``
+    reports them):
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> bins = [{"speed_rad_s": v, "balanced_accuracy": a, "extrapolation": x, "sensor_sets": None}
+    ...         for v, a, x in ((100.0, 0.62, True), (200.0, 0.91, False), (300.0, 0.55, True))]
+    >>> rep = {"speed": {"leave_speed_out": bins, "held_out": None}, "classes": ["none", "mild", "severe"],
+    ...        "sensors": "all", "target": "severity", "model": "logreg"}
+    >>> fig = plot_speed(rep)
+    >>> fig.axes[0].get_title()
+    'severity (logreg) against speed: leave one speed bin out'
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     fig.savefig(Path(folder) / "speed.png")
+    ...     print(sorted(p.name for p in Path(folder).iterdir()))
+    ['speed.png']
     """
     from matplotlib.figure import Figure
 

@@ -52,6 +52,15 @@ def feature_columns(df: pd.DataFrame) -> list[str]:
         Names of the columns that satisfy :data:`FEATURE_RULE`
         (:func:`planetvib.vocab.is_feature_column`): numeric (not boolean)
         columns whose name contains a dot and does not start with ``label.``.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> table = pd.DataFrame({"file": ["rig.csv"], "window": [0], "eccentricity_um": [40.0],
+    ...                       "ring2.tan0.rms": [1.3], "enc.sun.ias.rms": [0.02], "label.operator": ["A. N."],
+    ...                       "ring2.tan0.ok": [True]})
+    >>> feature_columns(table)
+    ['ring2.tan0.rms', 'enc.sun.ias.rms']
     """
     return [c for c in df.columns if vocab.is_feature_column(c, df[c].dtype)]
 
