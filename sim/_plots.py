@@ -20,6 +20,19 @@ def plot_mesh_stiffness(system, *, path=None, ax=None):
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    One panel per mesh kind (``path="mesh_stiffness.png"`` also writes it):
+
+    >>> from planetvib.sim import load_preset, plot_mesh_stiffness
+    >>> fig = plot_mesh_stiffness(load_preset("single_stage"))
+    >>> [ax.get_title() for ax in fig.axes]
+    ['sun-planet: planet/sun', 'ring-planet: planet/ring']
+    >>> [len(ax.get_lines()) for ax in fig.axes]             # a curve per planet
+    [3, 3]
+    >>> import matplotlib.pyplot as plt
+    >>> plt.close(fig)
     """
     import matplotlib
     matplotlib.use("Agg", force=False)

@@ -97,6 +97,24 @@ class Scenario:
     Defaults come from :mod:`planetvib.vocab`.  A scenario read from a
     version-1 JSON (every recording made before encoders) has
     ``encoders=()``: those runs recorded none.
+
+    Examples
+    --------
+    The paper preset at its default operating point with every planet 20 µm
+    eccentric; the hash of its JSON names the run:
+
+    >>> from planetvib.sim import Scenario
+    >>> sc = Scenario(eccentricity_um=20.0)
+    >>> sc.preset, sc.speed_rad_s, sc.sample_rate_hz, sc.duration_s, sc.encoders
+    ('paper_compound', 121.0, 25600.0, 2.0, ('input', 'output'))
+    >>> sc.hash
+    'ce1709852b9fb7e8'
+    >>> Scenario.from_json(sc.to_json()) == sc, sc.replace(seed=1).hash == sc.hash
+    (True, False)
+    >>> Scenario(sample_rate_hz=50.0)
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: sample_rate_hz: got 50.0, expected a number >= 100.0
     """
 
     preset: str = vocab.DEFAULT_PRESET

@@ -400,6 +400,21 @@ class Simulation:
     encoder_wall_s : float
         Wall time spent making the encoder edges, s (``bench/sim_speed.py``
         reports its share of the run).
+
+    Examples
+    --------
+    A short run of the single-stage preset at 20 rad/s (mesh frequency 50 Hz,
+    so 200 Hz is enough): the sensor member is the grounded ring.
+
+    >>> from planetvib.sim import Scenario, simulate
+    >>> run = simulate(Scenario(preset="single_stage", speed_rad_s=20.0, eccentricity_um=20.0,
+    ...                         duration_s=0.05, transient_s=0.0, sample_rate_hz=200.0))
+    >>> run.channels, run.units
+    (['ring.alpha_z', 'ring.ax', 'ring.ay'], ['rad/s^2', 'm/s^2', 'm/s^2'])
+    >>> run.time[:3], run.channel("ring.alpha_z").shape, run.tacho.shape
+    (array([0.   , 0.005, 0.01 ]), (10,), (10,))
+    >>> run.steps_per_sample, run.raw.t.shape, list(run.encoders)
+    (3886, (38860,), ['sun', 'carrier'])
     """
 
     scenario: Scenario
@@ -438,7 +453,24 @@ def sensor_member(system: System) -> int:
 
 
 def planet_arrays(system: System, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Per-planet eccentricity (m) and initial phase (rad) of a scenario."""
+    """Per-planet eccentricity (m) and initial phase (rad) of a scenario.
+
+    Examples
+    --------
+    Every planet at the scenario's level in the preset's directions, or each
+    planet given its own:
+
+    >>> import numpy as np
+    >>> from planetvib.sim import Scenario, load_preset, planet_arrays
+    >>> s = load_preset("single_stage")
+    >>> ecc, phase = planet_arrays(s, Scenario(preset="single_stage", eccentricity_um=20.0))
+    >>> ecc * 1e6, np.round(np.degrees(phase), 3)
+    (array([20., 20., 20.]), array([-110.,   10.,  130.]))
+    >>> ecc, phase = planet_arrays(s, Scenario(preset="single_stage", planet_eccentricity_um=(20.0, 0.0, 0.0),
+    ...                                        planet_phase_deg=(0.0, 90.0, 180.0)))
+    >>> ecc * 1e6, np.round(np.degrees(phase), 3)
+    (array([20.,  0.,  0.]), array([  0.,  90., 180.]))
+    """
     planets = system.planets
     npl = len(planets)
     if scenario.planet_eccentricity_um is None:
@@ -475,6 +507,27 @@ def simulate(scenario: Scenario, *, system: System | None = None, progress: bool
     Returns
     -------
     Simulation
+
+    Examples
+    --------
+    50 ms of the paper preset at its default 121 rad/s with every planet 20 µm
+    eccentric.  The mesh frequency is 899 Hz: a rate below twice it is
+    refused, one below 2.56 times it (2301 Hz) draws a warning, so 2560 Hz is
+    the lowest usual analyser rate.
+
+    >>> from planetvib.sim import Scenario, simulate
+    >>> sc = Scenario(eccentricity_um=20.0, duration_s=0.05, transient_s=0.05, sample_rate_hz=2560.0)
+    >>> run = simulate(sc)
+    >>> run.samples.shape, run.channels, list(run.encoders)
+    ((128, 3), ['ring2.alpha_z', 'ring2.ax', 'ring2.ay'], ['ring1', 'sun'])
+    >>> run.labels["severity"], round(run.labels["mesh_hz"], 2)
+    ('mild', 898.69)
+    >>> [round(float((run.channel(c) ** 2).mean() ** 0.5), 1) for c in run.channels]   # RMS
+    [20.3, 3.0, 2.7]
+    >>> simulate(sc.replace(sample_rate_hz=1000.0), system=run.system)
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: sample_rate_hz: got 1000.0, expected >= 2300.66 Hz (2.56 x the mesh frequency, ...
     """
     from planetvib.sim._sensor import sensor_output
 
@@ -609,7 +662,19 @@ def characteristic_frequencies(system: System, input_speed: float) -> dict:
     """Kinematic frequencies in Hz at ``input_speed`` rad/s: every member's
     rotation, the carrier, each planet set's rotation relative to the
     carrier, the mesh frequency, and the planet-pass frequency (planets per
-    set times the carrier frequency, relative to a grounded member)."""
+    set times the carrier frequency, relative to a grounded member).
+
+    Examples
+    --------
+    The single-stage preset (sun 21, planets 21, ring 63 teeth) with the sun
+    at 100 rad/s:
+
+    >>> from planetvib.sim import characteristic_frequencies, load_preset
+    >>> freqs = characteristic_frequencies(load_preset("single_stage"), 100.0)
+    >>> {name: round(float(f), 3) for name, f in freqs.items()}
+    {'sun_hz': 15.915, 'carrier_hz': 3.979, 'ring_hz': 0.0, 'planet_p_hz': 11.937, 'mesh_hz': 250.669,
+     'planet_pass_hz': 11.937}
+    """
     sp = system.speeds(input_speed)
     out = {f"{b.name}_hz": abs(sp[b.name]) / (2 * math.pi) for b in system.bodies if b.kind == "central"}
     out["carrier_hz"] = abs(system.carrier_speed(input_speed)) / (2 * math.pi)
