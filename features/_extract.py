@@ -267,7 +267,7 @@ def _input_encoder(recording, labels: Mapping[str, Any]):
 
 def _nominal_speed(kin, labels: Mapping[str, Any]) -> float:
     """The input speed the user gave, rad/s (magnitude): the kinematics' ``input_hz`` (the labels'
-    ``speed_rad_s``, ``--speed``, a preset's speed) times 2 pi, else the label ``speed_rad_s``; NaN
+    ``speed_rad_s``, or a preset's at ``speed_rad_s``) times 2 pi, else the label ``speed_rad_s``; NaN
     when neither is known."""
     if kin is not None and kin.input_hz:
         return 2.0 * math.pi * kin.input_hz
@@ -350,8 +350,8 @@ def _encoder_block(recording, labels: dict, kin, windows: np.ndarray | None,
         reason = "the recording has no shaft encoders"
         return EncoderFeatures(columns={}, skipped={fam: reason for fam in ENCODER_FAMILIES})
     if kin is None or windows is None:
-        reason = ("no kinematics: the encoder features are lines at carrier orders, so they need "
-                  "mesh_hz/carrier_hz (the labels, or --mesh-hz, --carrier-hz, --planet-hz)")
+        reason = ("no kinematics: the encoder features are lines at carrier orders, so they need the "
+                  "kinematics (from the labels, or mesh_hz, carrier_hz and planet_hz given)")
         return EncoderFeatures(columns={}, skipped={fam: reason for fam in ENCODER_FAMILIES})
     member_hz = {}
     for t in tracks:
@@ -610,8 +610,7 @@ def _mesh_coef(plan: _MeshPlan, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 
 def _longer(plan: _MeshPlan) -> str:
     """What to do about lines a window cannot resolve: the fix, naming the option."""
-    return (f"use windows of more than {round(1 / plan.resolution):d} carrier revolutions "
-            f"(--window-revs, window_revs=)")
+    return f"use windows of more than {round(1 / plan.resolution):d} carrier revolutions (window_revs=)"
 
 
 def _nan_reasons(plan: _MeshPlan, groups: np.ndarray, passband_hz: float, max_order: float) -> dict[str, str]:
@@ -779,8 +778,8 @@ def _bands(bands_hz) -> tuple:
 # --- the steps of the extraction ---------------------------------------------------
 
 #: why the kinematic families are skipped when there are no kinematics
-_NO_KINEMATICS = ("no kinematics: the labels have no mesh_hz/carrier_hz and none were given "
-                  "(--mesh-hz, --carrier-hz, --planet-hz, or a preset and --speed)")
+_NO_KINEMATICS = ("no kinematics: none in the labels and none given (mesh_hz, carrier_hz and planet_hz, "
+                  "or preset= and speed_rad_s)")
 
 
 def _check_recording(recording) -> None:
@@ -890,8 +889,8 @@ def _window_request(path, fs: float, kin, window_revs, window_s) -> tuple[Any, i
     if fs < 2.0 * kin.mesh_hz:
         raise RecordingError(path, f"sample rate {fs:g} Hz is below twice the mesh frequency "
                                    f"({kin.mesh_hz:g} Hz, so at least {2 * kin.mesh_hz:g} Hz is needed): "
-                                   f"the mesh harmonics cannot be measured; check --mesh-hz / the preset "
-                                   f"and speed, or use a recording sampled faster")
+                                   f"the mesh harmonics cannot be measured; check mesh_hz (or preset= and "
+                                   f"speed_rad_s), or use a recording sampled faster")
     if window_s is None:
         revs = _whole("window_revs", window_revs, 1, "a whole number of carrier revolutions >= 1",
                       hint="windows shorter than one carrier revolution hold no TSA and cannot resolve "
@@ -946,7 +945,7 @@ def _revolution_windows(path, fs: float, n: int, kin, plan, revs: int) -> _Windo
     if n_windows < 1:
         raise RecordingError(path, f"holds {plan.n_revs} whole carrier revolutions "
                                    f"({n / fs:.4g} s at about {kin.carrier_hz:g} Hz), fewer than one "
-                                   f"window of {revs}; use a smaller window_revs (--window-revs)")
+                                   f"window of {revs}; use a smaller window_revs")
     bounds = rt[np.arange(n_windows + 1) * revs]
     first = np.ceil(bounds[:-1] * fs - 1e-9).astype(np.int64)
     last = np.ceil(bounds[1:] * fs - 1e-9).astype(np.int64)
@@ -976,7 +975,7 @@ def _revolutions_of_seconds(win: _Windows, fs: float, kin, plan, window_s) -> No
         raise ConfigError("window_s", window_s, f"windows of at least two carrier revolutions "
                                                 f"({2 / kin.carrier_hz:.4g} s)",
                           "a window of T s that starts mid-revolution holds only floor(T f_c) - 1 whole "
-                          "revolutions; or use --window-revs")
+                          "revolutions; or use window_revs=")
     win.plan, win.revs, win.angle_start = plan, revs, b
     win.angle_ok = (counts >= revs) & (b + revs <= plan.n_revs)
     win.attrs["window_revs"] = revs

@@ -4,8 +4,10 @@ Our recordings carry them in their labels (docs/design.md, "Recording"; written 
 ``planetvib.sim``): ``speed_rad_s`` (input member), ``carrier_hz``,
 ``mesh_hz``, ``planet_pass_hz``, one ``<member>_hz`` per central member and
 ``planet_<set>_hz`` per planet set, the planet's rotation relative to the
-carrier.  A foreign recording has none; the user gives them (``--mesh-hz``,
-``--carrier-hz``, ``--planet-hz``, or a preset plus ``--speed``).
+carrier.  A foreign recording has none; the user gives them (``mesh_hz``,
+``carrier_hz`` and ``planet_hz``: :meth:`Kinematics.from_values`, or a preset
+and ``speed_rad_s``: :meth:`Kinematics.from_preset`; the command line's
+flags of the same names).
 
 The feature stage works in carrier orders (multiples of the carrier's
 rotation frequency), so only the ratios matter once a file is order-tracked:
@@ -29,13 +31,15 @@ _PLANET_KEY = re.compile(r"^planet_(?P<name>.+)_hz$")
 _NOT_PLANET_SETS = {"pass"}
 
 
-def _positive(field: str, value: Any, hint: str | None = None) -> float:
+def _positive(field: str, value: Any, hint: str | None = None,
+              expected: str = "a finite frequency > 0 in Hz") -> float:
+    """``value`` as a finite float > 0; else a ConfigError naming ``field`` (the API keyword)."""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(field, value, "a finite frequency > 0 in Hz", hint) from None
+        raise ConfigError(field, value, expected, hint) from None
     if not (math.isfinite(v) and v > 0):
-        raise ConfigError(field, value, "a finite frequency > 0 in Hz", hint)
+        raise ConfigError(field, value, expected, hint)
     return v
 
 
@@ -90,19 +94,20 @@ class Kinematics:
     source: str = "user"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mesh_hz", _positive("mesh_hz", self.mesh_hz, "--mesh-hz"))
-        object.__setattr__(self, "carrier_hz", _positive("carrier_hz", self.carrier_hz, "--carrier-hz"))
+        object.__setattr__(self, "mesh_hz", _positive("mesh_hz", self.mesh_hz))
+        object.__setattr__(self, "carrier_hz", _positive("carrier_hz", self.carrier_hz))
         planets = self.planet_hz
         if planets is None:
             planets = ()
         elif isinstance(planets, (int, float)):
             planets = (planets,)
-        planets = tuple(_positive(f"planet_hz[{i}]", p, "--planet-hz") for i, p in enumerate(planets))
+        planets = tuple(_positive(f"planet_hz[{i}]", p) for i, p in enumerate(planets))
         object.__setattr__(self, "planet_hz", planets)
         if self.planet_pass_hz is not None:
             object.__setattr__(self, "planet_pass_hz", _positive("planet_pass_hz", self.planet_pass_hz))
         if self.input_hz is not None:
-            object.__setattr__(self, "input_hz", _positive("input_hz", self.input_hz, "--speed (rad/s)"))
+            why = "the input member's rotation frequency, speed_rad_s / 2 pi"
+            object.__setattr__(self, "input_hz", _positive("input_hz", self.input_hz, why))
         sets = tuple(str(s) for s in self.planet_sets)
         if sets and len(sets) != len(planets):
             raise ConfigError("planet_sets", sets, f"one name per planet_hz value ({len(planets)})")
@@ -191,7 +196,7 @@ class Kinematics:
         planet_pass_hz: float | None = None,
         input_hz: float | None = None,
     ) -> "Kinematics":
-        """Kinematics a user gives for a foreign recording (``--mesh-hz`` ...).
+        """Kinematics a user gives for a foreign recording (``mesh_hz``, ``carrier_hz``, ``planet_hz``).
 
         Parameters
         ----------
@@ -232,7 +237,7 @@ class Kinematics:
             From the same characteristic frequencies that the simulator
             writes into its labels.
         """
-        speed = _positive("speed_rad_s", speed_rad_s, "--speed in rad/s")
+        speed = _positive("speed_rad_s", speed_rad_s, expected="a finite speed > 0 in rad/s")
         # sim is upstream of features; imported here so that the feature
         # stage does not load the gear model unless asked to.
         from planetvib import sim

@@ -497,7 +497,7 @@ def _usable_edges(tacho, tacho_rate, kinematics: Kinematics, threshold, tacho_ra
     if kinematics.carrier_per_input is None:
         warnings.warn("the recording has a tachometer but the kinematics give no input_hz (the frequency "
                       "of the member the tachometer sees): order tracking uses the nominal carrier speed "
-                      f"{kinematics.carrier_hz:g} Hz instead (give --speed or a preset to use the tachometer)",
+                      f"{kinematics.carrier_hz:g} Hz instead (give preset= and speed_rad_s to use the tachometer)",
                       UserWarning, stacklevel=stacklevel)
         return None
     edges = _edge_times(np.asarray(tacho, dtype=np.float64).ravel(), float(tacho_rate), threshold, tacho_range)
@@ -520,7 +520,7 @@ def _edge_spline(edges: np.ndarray, kinematics: Kinematics, smoothing: int, *, s
     if abs(measured / kinematics.input_hz - 1.0) > SPEED_MISMATCH:
         warnings.warn(f"the tachometer gives an input frequency of {measured:.4g} Hz, the kinematics "
                       f"{kinematics.input_hz:.4g} Hz: orders follow the tachometer and the kinematic "
-                      f"ratios, so check the preset, speed or --mesh-hz / --carrier-hz",
+                      f"ratios, so check preset=, speed_rad_s or mesh_hz and carrier_hz",
                       UserWarning, stacklevel=stacklevel)
     spline = scipy.interpolate.CubicSpline(k, t_k)
     if np.any(np.diff(t_k) <= 0):

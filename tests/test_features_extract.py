@@ -80,7 +80,7 @@ def test_kinematics_from_the_simulators_labels():
 def test_kinematics_from_user_values_and_errors():
     kin = Kinematics.from_values(mesh_hz=900.0, carrier_hz=8.5, planet_hz=33.0)
     assert kin.planet_hz == (33.0,) and kin.input_hz is None and kin.source == "user"
-    with pytest.raises(ConfigError, match=r"mesh_hz: got -1.0, expected a finite frequency > 0 in Hz \(--mesh-hz\)"):
+    with pytest.raises(ConfigError, match=r"^mesh_hz: got -1.0, expected a finite frequency > 0 in Hz$"):
         Kinematics(mesh_hz=-1.0, carrier_hz=8.5)
     with pytest.raises(ConfigError, match=r"labels.carrier_hz"):
         Kinematics.from_labels({"mesh_hz": 900.0, "carrier_hz": "fast"})
@@ -298,7 +298,7 @@ def test_non_finite_samples_are_refused_with_their_place():
                                              r"\(t = 0.0482031 s\)"):
         extract_features(rec)
     # the other channel is fine; 2-revolution windows cannot separate 3 carrier orders from P - 1
-    with pytest.warns(UserWarning, match=r"cannot be told apart: NaN: .*102 & 102.111.*--window-revs"):
+    with pytest.warns(UserWarning, match=r"cannot be told apart: NaN: .*102 & 102.111.*\(window_revs=\)"):
         df = extract_features(rec, channels=["ring2.alpha_z"], window_revs=2)
     assert len(df) > 0
 

@@ -203,8 +203,8 @@ def test_an_unresolvable_sideband_gives_nan_and_a_reason_naming_window_revs(unre
     _, _, (df, messages) = unresolvable
     assert df["acc.mesh1"].isna().all()
     reasons = df.attrs["families"]["nan"]
-    assert "--window-revs" in reasons["mesh1"] and "4 carrier revolutions" in reasons["mesh1"]
-    assert any("cannot separate" in m and "--window-revs" in m for m in messages)
+    assert "window_revs=" in reasons["mesh1"] and "4 carrier revolutions" in reasons["mesh1"]
+    assert any("cannot separate" in m and "window_revs=" in m for m in messages)
 
 
 def test_an_unresolvable_case_never_gives_a_finite_wrong_value(unresolvable):
