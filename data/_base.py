@@ -63,6 +63,31 @@ class RecordingWarning(UserWarning):
 
     Cut short, an unreadable index, time stamps with gaps or jitter, a given
     sample rate that differs from the stamps.
+
+    Examples
+    --------
+    A recording cut in half (a copy interrupted) reads back as its complete
+    chunks, with a warning that says how much was recovered:
+
+    >>> import pathlib, tempfile, warnings
+    >>> from planetvib.data import read_recording, write_recording
+    >>> x = np.random.default_rng(0).standard_normal((2000, 1))
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "run.mcap"
+    ...     _ = write_recording(path, samples=x, sample_rate=1000.0, channels=["ring2.ax"],
+    ...                         units=["m/s^2"], labels={}, block_size=100)
+    ...     data = path.read_bytes()
+    ...     _ = path.write_bytes(data[: len(data) // 2])
+    ...     with warnings.catch_warnings(record=True) as caught:
+    ...         warnings.simplefilter("always")
+    ...         rec = read_recording(path)
+    >>> rec.truncated, rec.duration
+    (True, 1.0)
+    >>> caught[0].category.__name__
+    'RecordingWarning'
+    >>> print(str(caught[0].message).replace(str(path), "run.mcap"))
+    run.mcap is truncated: the Chunk record at byte ... declares ... bytes but only ... remain.
+    Recovered 10 complete /ring2/accel blocks (1000 samples, 1.000 s of signal) from the first ...
     """
 
 
@@ -113,6 +138,22 @@ class Recording:
         the counter clock when known.  Empty for a file without encoders.
         Never part of ``samples``: a model of the signal channels reads a
         recording the same with or without them.
+
+    Examples
+    --------
+    What every reader returns; a reader of another format builds one
+    directly:
+
+    >>> t = np.arange(1000) / 1000.0
+    >>> rec = Recording(path="rig.npy", sample_rate=1000.0, channels=["ring2.ax", "ring2.ay"],
+    ...                 units=["m/s^2", "m/s^2"],
+    ...                 samples=np.column_stack([np.sin(2 * np.pi * 50 * t), np.cos(2 * np.pi * 50 * t)]))
+    >>> rec
+    Recording('rig.npy', channels=['ring2.ax', 'ring2.ay'], 1000 samples at 1000 Hz = 1.000 s)
+    >>> rec.samples.dtype, rec.n_samples, rec.duration
+    (dtype('float64'), 1000, 1.0)
+    >>> round(float(rec.channel("ring2.ay")[0]), 3)
+    1.0
     """
 
     path: Path

@@ -935,6 +935,22 @@ def read_wav_recording(
         If the file is not a readable PCM or float WAV file.
     ConfigError
         If ``sample_rate`` contradicts the header.
+
+    Examples
+    --------
+    A two-channel 16-bit recorder file, its samples as fractions of full scale:
+
+    >>> import pathlib, tempfile
+    >>> from scipy.io import wavfile
+    >>> pcm = np.array([[0, 16384], [-32768, 8192], [16384, -16384]], dtype=np.int16)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "rig.wav"
+    ...     wavfile.write(path, 8000, pcm)
+    ...     rec = read_wav_recording(path, columns=["ring2.ax", "ring2.ay"])
+    >>> rec.sample_rate, rec.channels, rec.units
+    (8000.0, ['ring2.ax', 'ring2.ay'], ['FS', 'FS'])
+    >>> rec.samples.tolist()
+    [[0.0, 0.5], [-1.0, 0.25], [0.5, -0.5]]
     """
     options = make_options(
         sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,
@@ -993,6 +1009,23 @@ def read_mat_recording(
     ConfigError
         If ``variable`` is needed or names no numeric array, or the sample
         rate is missing or contradicts the file.
+
+    Examples
+    --------
+    A MAT-file with the signal and its rate ``fs``, saved as MATLAB's
+    ``save('rig.mat', 'x', 'fs')`` would:
+
+    >>> import pathlib, tempfile
+    >>> import scipy.io
+    >>> x = np.column_stack([np.linspace(0.0, 1.0, 5), np.linspace(0.0, -2.0, 5)])
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "rig.mat"
+    ...     scipy.io.savemat(path, {"x": x, "fs": 2560.0})
+    ...     rec = read_mat_recording(path, variable="x", columns=["ring2.ax", "ring2.ay"])
+    >>> rec.sample_rate, rec.channels, rec.units
+    (2560.0, ['ring2.ax', 'ring2.ay'], ['unknown', 'unknown'])
+    >>> rec.channel("ring2.ay").tolist()
+    [0.0, -0.5, -1.0, -1.5, -2.0]
     """
     options = make_options(
         variable=variable, sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,
@@ -1040,6 +1073,32 @@ def read_npy_recording(
         object, complex or structured array, or is not 1-D or 2-D.
     ConfigError
         If ``sample_rate`` is missing (the error's field is ``sample_rate``).
+
+    Examples
+    --------
+    An array saved with ``numpy.save``, one accelerometer in g, the other
+    the tachometer:
+
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "rig.npy"
+    ...     np.save(path, np.array([[0.5, 0.0], [-1.0, 1.0], [0.25, 0.0]]))
+    ...     rec = read_npy_recording(path, sample_rate=2560.0, channels={"ring2.tan0": "0", "tacho": "1"},
+    ...                              channel_units={"ring2.tan0": "g"})
+    >>> rec.channels, rec.units, rec.sample_rate
+    (['ring2.tan0'], ['m/s^2'], 2560.0)
+    >>> rec.samples[:, 0].tolist(), rec.tacho.tolist()
+    ([4.903325, -9.80665, 2.4516625], [0.0, 1.0, 0.0])
+
+    Without ``sample_rate`` (an array does not record it) the error names it:
+
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "rig.npy"
+    ...     np.save(path, np.zeros((3, 2)))
+    ...     read_npy_recording(path)
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: sample_rate: got None, expected the sample rate in Hz, because ...
     """
     options = make_options(
         sample_rate=sample_rate, columns=columns, channels=channels, speed_rad_s=speed_rad_s,

@@ -321,9 +321,29 @@ class RecordingWriter:
 
     Examples
     --------
-    >>> with RecordingWriter("run.mcap", sample_rate=25600.0, channels=["ring2.ax"],
-    ...                      units=["m/s^2"], labels={"severity": "none"}) as w:  # doctest: +SKIP
-    ...     w.write_block(block, start_ns=0)
+    A run streamed block by block as it is measured, with a shaft encoder on
+    the sun (its edges are written with the signal block of their stretch),
+    and read back:
+
+    >>> import pathlib, tempfile
+    >>> from planetvib.data import read_recording
+    >>> t = np.arange(300) / 1000.0
+    >>> x = np.column_stack([np.sin(2 * np.pi * 50 * t), np.cos(2 * np.pi * 50 * t)])
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "run.mcap"
+    ...     with RecordingWriter(path, sample_rate=1000.0, channels=["ring2.ax", "ring2.ay"],
+    ...                          units=["m/s^2", "m/s^2"], labels={"severity": "none"}) as w:
+    ...         w.add_encoder("sun", member="sun", lines_per_rev=4)
+    ...         for k in range(3):  # three contiguous blocks of 0.1 s
+    ...             w.write_block(x[100 * k : 100 * (k + 1)], start_ns=k * 100_000_000)
+    ...             w.write_encoder_block("sun", np.array([0.025, 0.075]) + 0.1 * k, k * 100_000_000)
+    ...     rec = read_recording(path)
+    >>> rec.channels, rec.sample_rate, rec.n_samples
+    (['ring2.ax', 'ring2.ay'], 1000.0, 300)
+    >>> rec.labels["severity"], rec.encoders["sun"].n_edges
+    ('none', 6)
+    >>> bool((rec.samples == x.astype(np.float32)).all())  # stored as float32
+    True
     """
 
     def __init__(
@@ -857,6 +877,29 @@ def write_recording(
     -------
     pathlib.Path
         The written file.
+
+    Examples
+    --------
+    One second of two channels, a tachometer pulse per 0.1 s and an encoder
+    of 8 lines on a sun turning at 10 rev/s, written and read back:
+
+    >>> import pathlib, tempfile
+    >>> from planetvib.data import read_recording
+    >>> from planetvib.encoders import EncoderTrack
+    >>> t = np.arange(2560) / 2560.0
+    >>> x = np.column_stack([np.sin(2 * np.pi * 50 * t), np.cos(2 * np.pi * 50 * t)])
+    >>> sun = EncoderTrack(member="sun", lines_per_rev=8, times=np.arange(1, 80) / 80.0)
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = write_recording(pathlib.Path(folder) / "run.mcap", samples=x, sample_rate=2560.0,
+    ...                            channels=["ring2.ax", "ring2.ay"], units=["m/s^2", "m/s^2"],
+    ...                            labels={"speed_rad_s": 62.8}, tacho=(np.arange(2560) % 256 == 0) * 1.0,
+    ...                            encoders={"sun": sun})
+    ...     rec = read_recording(path)
+    >>> rec
+    Recording('...run.mcap', channels=['ring2.ax', 'ring2.ay'], 2560 samples at 2560 Hz = 1.000 s,
+              tacho at 2560 Hz, encoders=['sun'])
+    >>> rec.labels["speed_rad_s"], rec.encoders["sun"].n_edges, int(rec.tacho.sum())
+    (62.8, 79, 10)
     """
     samples = np.asarray(samples)
     if samples.ndim != 2:

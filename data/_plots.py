@@ -31,6 +31,24 @@ def plot_recording(rec, *, path=None, revs: float = 2.0, max_hz: float | None = 
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    A recording with its mesh and carrier frequencies in the labels (as the
+    simulator writes them); ``path="run.png"`` would also write the figure:
+
+    >>> from planetvib.data import Recording
+    >>> t = np.arange(2048) / 2048.0
+    >>> x = np.sin(2 * np.pi * 200 * t) + 0.1 * np.sin(2 * np.pi * 180 * t)
+    >>> rec = Recording(path="run.mcap", sample_rate=2048.0, channels=["ring2.ax"], units=["m/s^2"],
+    ...                 samples=x[:, None], labels={"mesh_hz": 200.0, "carrier_hz": 20.0})
+    >>> fig = plot_recording(rec, revs=2)
+    >>> [ax.get_title() for ax in fig.axes]
+    ['time history (100 ms, 2 carrier revs)', 'amplitude spectrum (Hann, peak)']
+    >>> [text.get_text() for text in fig.axes[1].get_legend().get_texts()]
+    ['mesh harmonics', '±k carrier']
+    >>> import matplotlib.pyplot as plt
+    >>> plt.close(fig)
     """
     import matplotlib
     matplotlib.use("Agg", force=False)

@@ -1618,6 +1618,37 @@ def read_mcap(
         its summary is unreadable and it was read record by record, or Imu
         stamps have gaps, jitter by more than 1 %, or do not advance (the
         MCAP log times are used instead).
+
+    Examples
+    --------
+    An IMU bag as a ROS 2 driver and rosbag2 record it (one message per
+    sample, here 500 Hz, written with ``mcap_ros2``): the rate comes from the
+    header stamps.
+
+    >>> import pathlib, tempfile
+    >>> from mcap_ros2.writer import Writer
+    >>> from planetvib.data import IMU_SCHEMA_NAME, IMU_SCHEMA_TEXT
+    >>> def imu(stamp_ns, ax):  # the fields a driver fills; the others are zero
+    ...     stamp = {"sec": stamp_ns // 10**9, "nanosec": stamp_ns % 10**9}
+    ...     return {"header": {"stamp": stamp, "frame_id": "imu_link"},
+    ...             "linear_acceleration": {"x": ax, "y": 0.0, "z": 9.81}}
+    >>> t0 = 1_700_000_000 * 10**9  # ROS time: ns since 1970
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "bag.mcap"
+    ...     with open(path, "wb") as f:
+    ...         bag = Writer(f)
+    ...         schema = bag.register_msgdef(IMU_SCHEMA_NAME, IMU_SCHEMA_TEXT)
+    ...         for i in range(500):
+    ...             stamp = t0 + i * 2_000_000
+    ...             bag.write_message("/imu", schema, imu(stamp, 0.01 * i), log_time=stamp)
+    ...         bag.finish()
+    ...     rec = read_mcap(path, channels={"ring2.ax": "imu.ax", "ring2.az": "imu.az"})
+    >>> rec.channels, rec.units, rec.sample_rate
+    (['ring2.ax', 'ring2.az'], ['m/s^2', 'm/s^2'], 500.0)
+    >>> rec.start_ns == t0, rec.labels
+    (True, {'source_format': 'ros2_imu_mcap'})
+    >>> rec.channel("ring2.ax")[:3].tolist()
+    [0.0, 0.01, 0.02]
     """
     options = make_options(
         sample_rate=sample_rate,
@@ -1673,6 +1704,21 @@ def read_encoders(
         If the file is not MCAP or CSV, or is unreadable.
     ConfigError
         As for :func:`read_recording`.
+
+    Examples
+    --------
+    A CSV of edge times from two counters, beside the vibration file: the
+    sun's edges end earlier, so its column ends with empty cells.
+
+    >>> import pathlib, tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "edges.csv"
+    ...     _ = path.write_text("t_ring1,t_sun\\n0.010,0.020\\n0.035,0.045\\n0.060,\\n")
+    ...     tracks = read_encoders(path, encoders={"ring1": "t_ring1", "sun": "t_sun"}, encoder_lines=1024)
+    >>> tracks["sun"]
+    EncoderTrack(name='sun', member='sun', lines_per_rev=1024, 2 edges, unknown clock)
+    >>> tracks["ring1"].times.tolist()
+    [0.01, 0.035, 0.06]
     """
     options = make_options(joints=joints, encoders=encoders, encoder_lines=encoder_lines, columns=columns)
     if start_ns is not None and (isinstance(start_ns, bool) or not isinstance(start_ns, (int, np.integer))):
@@ -1750,6 +1796,21 @@ def read_labels(path: str | os.PathLike) -> dict:
     ------
     RecordingError
         If the file is not MCAP or the record is unreadable.
+
+    Examples
+    --------
+    The labels of a run, without reading its signal (what a dataset index
+    does for thousands of files):
+
+    >>> import pathlib, tempfile
+    >>> from planetvib.data import write_recording
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = write_recording(pathlib.Path(folder) / "run.mcap", samples=np.zeros((256, 1)),
+    ...                            sample_rate=2560.0, channels=["ring2.ax"], units=["m/s^2"],
+    ...                            labels={"eccentricity_um": 20.0, "severity": "mild"})
+    ...     labels = read_labels(path)
+    >>> labels["eccentricity_um"], labels["severity"], sorted(labels)
+    (20.0, 'mild', ['eccentricity_um', 'planetvib_version', 'severity'])
     """
     p, size = _check_file(path)
     with _open(p) as f:

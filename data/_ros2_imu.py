@@ -170,6 +170,21 @@ class ImuMessages(NamedTuple):
         x, y, z, m/s^2.
     linear_acceleration_covariance : ndarray, shape (n, 9), float64
         (m/s^2)^2.
+
+    Examples
+    --------
+    Two messages as a ROS 2 driver serialises them (little-endian CDR,
+    frame_id ``imu``; the layout of the module docstring), decoded at once:
+
+    >>> import struct
+    >>> def imu(sec, ax):  # header, then the 37 float64 of orientation, angular_velocity, ...
+    ...     head = struct.pack("<4siII4s", b"\\x00\\x01\\x00\\x00", sec, 0, 4, b"imu\\x00")
+    ...     return head + struct.pack("<37d", 0, 0, 0, 1, *[0] * 9, 0, 0, 0.5, *[0] * 9, ax, 0, 9.81, *[0] * 9)
+    >>> msgs = decode_imu_messages([imu(1, 0.1), imu(2, 0.2)])
+    >>> msgs.stamp_ns.tolist(), msgs.frame_id.tolist()
+    ([1000000000, 2000000000], ['imu', 'imu'])
+    >>> msgs.linear_acceleration.tolist(), msgs.angular_velocity[:, 2].tolist()
+    ([[0.1, 0.0, 9.81], [0.2, 0.0, 9.81]], [0.5, 0.5])
     """
 
     stamp_ns: np.ndarray
@@ -191,6 +206,18 @@ class ImuDecodeError(ValueError):
         Which message (row) is wrong.
     problem : str
         What is wrong with it.
+
+    Examples
+    --------
+    The error names the message that is wrong, here the second, cut short:
+
+    >>> import struct
+    >>> ok = struct.pack("<4siII4s37d", b"\\x00\\x01\\x00\\x00", 1, 0, 4, b"imu\\x00", *[0.0] * 37)
+    >>> try:
+    ...     decode_imu_messages([ok, ok[:-8], ok])
+    ... except ImuDecodeError as exc:
+    ...     print(exc.index, "-", exc.problem)
+    1 - 308 bytes, shorter than the 316 bytes of any Imu message
     """
 
     def __init__(self, index: int, problem: str):
@@ -337,6 +364,29 @@ def decode_imu_messages(messages: Sequence[bytes | bytearray | memoryview]) -> I
     ImuDecodeError
         A ValueError, if a message is not a plain-CDR Imu message (see
         :func:`decode_imu_rows`); its ``index`` is that of ``messages``.
+
+    Examples
+    --------
+    The raw messages of an Imu topic, as an MCAP reader gives them (here a
+    bag written in memory with ``mcap_ros2``), decoded in one call:
+
+    >>> import io
+    >>> from mcap.reader import make_reader
+    >>> from mcap_ros2.writer import Writer
+    >>> buffer = io.BytesIO()
+    >>> bag = Writer(buffer)
+    >>> schema = bag.register_msgdef(IMU_SCHEMA_NAME, IMU_SCHEMA_TEXT)
+    >>> for i in range(3):
+    ...     header = {"stamp": {"sec": 10, "nanosec": i * 1_000_000}, "frame_id": "imu_link"}
+    ...     accel = {"x": 0.5 * i, "y": 0.0, "z": 9.81}
+    ...     bag.write_message("/imu", schema, {"header": header, "linear_acceleration": accel}, log_time=i)
+    >>> bag.finish()
+    >>> raw = [message.data for _, _, message in make_reader(io.BytesIO(buffer.getvalue())).iter_messages()]
+    >>> msgs = decode_imu_messages(raw)
+    >>> msgs.stamp_ns.tolist()
+    [10000000000, 10001000000, 10002000000]
+    >>> msgs.linear_acceleration[:, 0].tolist(), msgs.frame_id[0]
+    ([0.0, 0.5, 1.0], 'imu_link')
     """
     n = len(messages)
     sizes = np.fromiter(map(len, messages), dtype=np.int64, count=n)
@@ -478,6 +528,30 @@ def decode_joint_positions(messages: Sequence[bytes | bytearray | memoryview]) -
     ValueError
         Naming the message (``message i: ...``) that is not a plain-CDR
         JointState message.
+
+    Examples
+    --------
+    A ``/joint_states`` topic of two joints, as ``robot_state_publisher``'s
+    inputs look (here written in memory with ``mcap_ros2``):
+
+    >>> import io
+    >>> from mcap.reader import make_reader
+    >>> from mcap_ros2.writer import Writer
+    >>> buffer = io.BytesIO()
+    >>> bag = Writer(buffer)
+    >>> schema = bag.register_msgdef(JOINT_STATE_SCHEMA_NAME, JOINT_STATE_SCHEMA_TEXT)
+    >>> for i in range(4):
+    ...     message = {"header": {"stamp": {"sec": 0, "nanosec": i * 10_000_000}},
+    ...                "name": ["motor", "wheel"], "position": [0.5 * i, 0.25 * i]}
+    ...     bag.write_message("/joint_states", schema, message, log_time=i)
+    >>> bag.finish()
+    >>> raw = [message.data for _, _, message in make_reader(io.BytesIO(buffer.getvalue())).iter_messages()]
+    >>> joints = decode_joint_positions(raw)
+    >>> joints.names
+    ['motor', 'wheel']
+    >>> stamps, angles = joints.positions["motor"]
+    >>> stamps.tolist(), angles.tolist()
+    ([0, 10000000, 20000000, 30000000], [0.0, 0.5, 1.0, 1.5])
     """
     n = len(messages)
     sizes = np.fromiter(map(len, messages), dtype=np.int64, count=n)
@@ -557,6 +631,18 @@ def angle_edges(times_s: np.ndarray, angle_rad: np.ndarray, *, lines_per_rev: in
     -------
     ndarray, shape (n_edges,), float64
         Edge times, s, strictly increasing.
+
+    Examples
+    --------
+    A shaft turning at 10 rev/s, its angle sampled at 100 Hz and wrapped to
+    [-pi, pi) as a joint-state publisher reports it: a 4-line encoder gives
+    an edge every 25 ms.
+
+    >>> t = np.linspace(0.0, 0.1, 11)
+    >>> wrapped = np.remainder(2 * np.pi * 10 * t + np.pi, 2 * np.pi) - np.pi
+    >>> edges = angle_edges(t, wrapped, lines_per_rev=4)
+    >>> [round(float(e), 6) for e in edges]
+    [0.025, 0.05, 0.075, 0.1]
     """
     from scipy.interpolate import PchipInterpolator
 
