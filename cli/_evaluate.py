@@ -108,8 +108,10 @@ def _cmd_evaluate(args) -> int:
     if args.json:
         print(json.dumps(rep, indent=1, allow_nan=False))
         return 0
+    from planetvib.cli._flags import cli_text
     from planetvib.detect import report_markdown
-    print(report_markdown(rep))
+    # the report's notes name evaluate's API fields (allow_window_split); here they read as flags
+    print(cli_text(report_markdown(rep), "evaluate"))
     if args.report:
         speed = rep.get("speed") or {}
         print(f"wrote {args.report}/report.md, report.json"

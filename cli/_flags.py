@@ -61,7 +61,9 @@ FLAGS: dict[str, dict[str, str]] = {
                  "labels": "--labels", "inputs": "DATASET_OR_FILE", "output": "--output"},
     # score's channels are the model's: a recording without them names its columns with --channel
     "score": {**_READ_FLAGS, **_KINEMATICS_FLAGS, "model": "--model", "inputs": "FILE",
-              "channels": "--channel NAME=COLUMN"},
+              "channels": "--channel NAME=COLUMN",
+              # a speed verdict's reason points to evaluate's option
+              "leave_speed_out": "--leave-speed-out"},
     "train": {**_MODEL_FLAGS, **_PARALLEL_FLAGS, "output": "--output"},
     "evaluate": {**_MODEL_FLAGS, **_PARALLEL_FLAGS, "allow_window_split": "--allow-window-split", "report_dir": "--report",
                  "held_out_speeds": "--held-out-speeds", "leave_speed_out": "--leave-speed-out"},
@@ -69,6 +71,24 @@ FLAGS: dict[str, dict[str, str]] = {
 }
 
 _INDEXED = re.compile(r"^(?P<base>[A-Za-z_]\w*)\[(?P<index>\d+)\]$")
+#: a field of a reader's map, keyed by the name the user gave: ``encoders['sun']``, ``channels['ring2.ax']``
+_KEYED = re.compile(r"^(?P<base>[A-Za-z_]\w*)\[(?P<quote>['\"])(?P<key>.*)(?P=quote)\]$")
+#: a keyed field whose flag is the reader's, whatever else the command calls by that name: ``channels['ring2.ax']``
+#: is the reader's map (``--channel NAME=COLUMN``), never the extraction's selection (features ``--channels``)
+_KEYED_FLAGS = {"channels": "--channel", "channel_units": "--channel", "encoders": "--encoder", "joints": "--joint"}
+
+
+_KEYED_IN_TEXT = re.compile(r"(?<![\w./-])[A-Za-z_]\w*\[(['\"])[^'\"]*\1\](?=: got )")
+
+
+def _keyed_flag(field: str, flags: dict[str, str]) -> str | None:
+    """``encoders['sun']`` -> ``--encoder sun``: the flag of a reader's map and the name the user
+    typed before its ``=``; None when the command has no such flag."""
+    m = _KEYED.match(field)
+    if m is None or m["base"] not in flags:
+        return None
+    word = _KEYED_FLAGS.get(m["base"], flags[m["base"]].split()[0])
+    return f"{word} {m['key']}" if word.startswith("-") else None
 
 
 _VALUE_START = r"(?=[\w'\"<\[({.+-])"
@@ -86,6 +106,8 @@ def _flags_in_text(text: str, flags: dict[str, str]) -> str:
     reason).  A field written with its flag beside it, ``name (--flag)``,
     becomes the flag alone."""
     text = _FIELD_WITH_FLAG.sub(lambda m: m["flag"] if m["name"] in flags else m[0], text)
+    # a reader's keyed field leading an error quoted in the words: encoders['sun']: got ...
+    text = _KEYED_IN_TEXT.sub(lambda m: _keyed_flag(m[0], flags) or m[0], text)
 
     def keyword(m, flag):
         return flag + (" " if m.group(1) else "")
@@ -122,6 +144,8 @@ def cli_message(exc: PlanetvibError, command: str | None) -> str:
         return _flags_in_text(str(exc), flags)
     field = str(exc.field)
     flag = flags.get(field)
+    if flag is None:
+        flag = _keyed_flag(field, flags)
     if flag is None and (m := _INDEXED.match(field)) and m["base"] in flags:
         flag = f"{flags[m['base']]} (entry {int(m['index']) + 1})"
     if flag is None:

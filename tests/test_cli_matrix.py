@@ -151,7 +151,7 @@ CASES = [
     (["features", "{csv}", "-o", "f.parquet", "--encoder-lines", "0"], "--encoder-lines"),
     (["features", "{csv}", "-o", "f.parquet", "--encoder-lines", "many"], "--encoder-lines"),
     (["features", "{csv}", "-o", "f.parquet", "--sample-rate", "2560", "--encoder", "sun=nosuch",
-      "--encoder-lines", "8", "--quiet"], "--encoder NAME=COLUMN['sun']: got 'nosuch'"),
+      "--encoder-lines", "8", "--quiet"], "--encoder sun: got 'nosuch'"),
     (["features", "{rec}", "-o", "f.parquet", "--joint", "shaft"], "--joint: got 'shaft'"),
     (["features", "{rec}", "-o", "f.parquet", "--joint", "a=sun", "--joint", "b=sun", "--quiet"], "--joint"),
     # score: the model is valid unless the case is about it
@@ -341,15 +341,29 @@ def test_cli_message_names_the_flag_of_a_one_word_field(command, field, flag):
 
 
 def test_cli_message_takes_the_flag_a_field_is_written_with():
-    """``name (--flag)``, as data/_base.py still writes its reader options: the flag alone."""
+    """``name (--flag)``, a field written with its flag beside it: the flag alone."""
     from planetvib.cli.main import cli_message
     from planetvib.errors import ConfigError
     exc = ConfigError("sample_rate (--sample-rate)", None, "a rate",
                       hint="name a column with time_column=, --time-column, or pass sample_rate=HZ")
     assert cli_message(exc, "features") == ("--sample-rate: got None, expected a rate (name a column with "
                                             "--time-column, or pass --sample-rate HZ)")
-    assert cli_message(ConfigError("channels (--channel NAME=COLUMN)['tacho']", "x", "a column"), "score") == (
-        "--channel NAME=COLUMN['tacho']: got 'x', expected a column")
+
+
+@pytest.mark.parametrize("command, field, flag", [
+    ("score", "channels['tacho']", "--channel tacho"),
+    # features' --channels is the extraction's selection; a keyed channels is the reader's map
+    ("features", "channels['ring2.ax']", "--channel ring2.ax"),
+    ("features", "channel_units['a1']", "--channel a1"),
+    ("features", "encoders['sun']", "--encoder sun"),
+    ("score", "joints['shaft']", "--joint shaft"),
+])
+def test_a_field_keyed_by_the_users_name_reads_as_the_flag_and_the_name(command, field, flag):
+    """The readers' maps name their entries by the name the user gave (``encoders['sun']``): the
+    command line reads the flag and that name, as the user typed them before the ``=``."""
+    from planetvib.cli.main import cli_message
+    from planetvib.errors import ConfigError
+    assert cli_message(ConfigError(field, "x", "a column"), command) == f"{flag}: got 'x', expected a column"
 
 
 def test_full_disk_during_simulate_leaves_no_file_and_says_so(tmp_path):
