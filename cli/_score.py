@@ -5,7 +5,6 @@ import json
 import sys
 from pathlib import Path
 
-from planetvib import vocab
 from planetvib.cli._args import _add_kinematics_args, _add_read_args, _kinematics, _read_options
 from planetvib.cli._common import _nothing_readable, command
 from planetvib.cli._flags import FLAGS, _flags_in_text
@@ -53,12 +52,12 @@ def _file_columns(path, args) -> list[str] | None:
         return None
 
 
-def _score_files(tm, df, args) -> list[dict]:
-    """``tm.score_files(df)``; a file that lacks the model's channels while ``--channel`` picked some of its
+def _score_table(tm, df, args) -> list[dict]:
+    """``tm.score_table(df)``; a file that lacks the model's channels while ``--channel`` picked some of its
     columns is read once more, to offer all of its columns in the error (the table has the picked ones only)."""
     from planetvib.detect import MissingSensorsError
     try:
-        return tm.score_files(df, read_options=_read_options(args))
+        return tm.score_table(df, read_options=_read_options(args))
     except MissingSensorsError as exc:
         if args.channel and "accel" in exc.lacking and "file" in df.columns and len(df):
             columns = _file_columns(df["file"].iloc[0], args)
@@ -67,25 +66,34 @@ def _score_files(tm, df, args) -> list[dict]:
         raise
 
 
+def _in_flags(results: list[dict]) -> list[dict]:
+    """The results with every reason in words as the command line says it: the API fields the library's
+    reasons name (``sample_rate``, ``speed_rad_s``) read as score's flags (``--sample-rate``, ``--speed``)."""
+    def words(node, key=None):
+        if isinstance(node, dict):
+            return {k: words(v, k) for k, v in node.items()}
+        if isinstance(node, list):
+            return [words(v, key) for v in node]
+        if isinstance(node, str) and key in _REASON_KEYS:
+            return _flags_in_text(node, FLAGS["score"])
+        return node
+    return [words(r) for r in results]
+
+
+#: The keys of a score result whose values are reasons in words (the file's, and each check's in ``domain``).
+_REASON_KEYS = frozenset({"domain_reason", "check", "notes", "reason"})
+
+
 @command("score")
 def _cmd_score(args) -> int:
     from planetvib.detect import TrainedModel, scores_frame
-    from planetvib.features import feature_table
     tm = TrainedModel.from_file(args.model)
-    opts = dict(tm.card.get("extraction") or {"window_revs": vocab.DEFAULT_WINDOW_REVS,
-                                              "sidebands": vocab.DEFAULT_SIDEBANDS})
-    # the channel selection of the training table (features --channels) is not a reading option: the
-    # model picks its features by name, and a file without those channels gets the mapping message
-    opts.pop("channels", None)
-    kin = _kinematics(args)
-    if kin is not None:
-        opts["kinematics"] = kin
-    df, rep = feature_table(args.inputs, progress=False, read_options=_read_options(args), **opts)
+    df, rep = tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args))
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep)
     for f, why in rep.skipped:
         print(f"planetvib score: skipped {f}: {_flags_in_text(str(why), FLAGS['score'])}", file=sys.stderr)
-    results = _score_files(tm, df, args)
+    results = _in_flags(_score_table(tm, df, args))
     if args.json:
         print(json.dumps(results, indent=1, allow_nan=False, default=str))
     elif args.csv:

@@ -1,6 +1,6 @@
 """planetvib.detect: severity classes, classifiers, grouped evaluation, scoring.
 
-The public API (DESIGN.md, "Model file"; issues 6 and 9):
+The public API (docs/design.md, section 2.7 "Model file"; issues 6 and 9):
 
 * :func:`train` — compare candidate pipelines under grouped cross-validation
   and refit the best (or the named one), with an eccentricity regressor (µm)
@@ -11,7 +11,8 @@ The public API (DESIGN.md, "Model file"; issues 6 and 9):
   over speed (issue 15): a held-out speed band and leave one speed bin out
   (:func:`plot_speed`).
 * :class:`TrainedModel` — ``predict`` per window, ``score_files`` per file
-  (with the out-of-domain verdict), ``save`` and ``from_file`` (skops, with
+  (recording paths) and ``score_table`` per file of a feature table (with the
+  out-of-domain verdict), ``save`` and ``from_file`` (skops, with
   planetvib's allow-list of types; never a pickle).
 * :func:`feature_columns` and :data:`FEATURE_RULE` — which columns are features.
 * :func:`grouped_folds` — the grouped splitter every figure comes from.
@@ -29,14 +30,38 @@ The public API (DESIGN.md, "Model file"; issues 6 and 9):
   Parseval), the candidate ``"patterns"`` and the regressor of simulated
   tables.
 """
-from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier
-from ._cv import grouped_folds
-from ._evaluate import evaluate, plot_confusion, plot_speed, report_markdown, write_report
-from ._files import ALLOWED_TYPES, CARD_VERSION, card_path, read_card
-from ._model import TrainedModel, card_sensors, scores_frame, train
-from ._patterns import PatternClassifier, PatternRegressor
-from ._sensors import SENSOR_SETS, SET_HEADS, MissingSensorsError, select_sensors, sensor_needs, sensor_of, sensor_text
-from ._table import FEATURE_RULE, feature_columns
+import importlib
+
+#: Where each public name is defined.  The submodules are imported when a name is first used (PEP 562's
+#: module ``__getattr__``): ``planetvib score`` needs the model and its files, not the candidates'
+#: learners nor the evaluation (issue 18, a cold start).
+_WHERE = {
+    "CANDIDATES": "_candidates", "DEFAULT_MODEL": "_candidates", "make_classifier": "_candidates",
+    "grouped_folds": "_cv",
+    "evaluate": "_evaluate", "plot_confusion": "_evaluate", "plot_speed": "_evaluate",
+    "report_markdown": "_evaluate", "write_report": "_evaluate",
+    "ALLOWED_TYPES": "_files", "CARD_VERSION": "_files", "card_path": "_files", "read_card": "_files",
+    "TrainedModel": "_model", "card_sensors": "_model", "scores_frame": "_model", "train": "_model",
+    "PatternClassifier": "_patterns", "PatternRegressor": "_patterns",
+    "SENSOR_SETS": "_sensors", "SET_HEADS": "_sensors", "MissingSensorsError": "_sensors",
+    "select_sensors": "_sensors", "sensor_needs": "_sensors", "sensor_of": "_sensors", "sensor_text": "_sensors",
+    "FEATURE_RULE": "_table", "feature_columns": "_table",
+}
+
+
+def __getattr__(name: str):
+    """A public name, imported from its submodule on first use (and kept in the package)."""
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{where}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
+
 
 __all__ = [
     "train", "evaluate", "TrainedModel", "scores_frame",

@@ -29,22 +29,12 @@ Choices that keep the grouped figures honest:
   folds, which give every reported figure, still hold out whole runs.
 * ``class_weight="balanced"`` everywhere: the models are compared on
   balanced accuracy.
+
+The scikit-learn classes are imported inside the functions that build the
+pipelines: scoring loads a fitted model (``_files.py``) and needs none of the
+learners it was not made of (issue 18: ``planetvib score`` from a cold start).
 """
 from __future__ import annotations
-
-from sklearn.calibration import CalibratedClassifierCV
-from sklearn.ensemble import (
-    HistGradientBoostingClassifier,
-    HistGradientBoostingRegressor,
-    IsolationForest,
-    RandomForestClassifier,
-)
-from sklearn.feature_selection import SelectKBest, f_classif
-from sklearn.impute import SimpleImputer
-from sklearn.linear_model import LogisticRegression
-from sklearn.pipeline import Pipeline
-from sklearn.preprocessing import KBinsDiscretizer, StandardScaler
-from sklearn.svm import SVC
 
 from planetvib.errors import ConfigError
 
@@ -64,6 +54,7 @@ DEFAULT_MODEL = "rf"
 
 
 def _imputer():
+    from sklearn.impute import SimpleImputer
     return SimpleImputer(strategy="median", keep_empty_features=True)
 
 
@@ -108,6 +99,14 @@ def make_classifier(name: str, *, feature_select: int | None = None, random_stat
             raise ConfigError("model", name, "a severity target binned from eccentricity_um (µm)",
                               hint="the pattern estimator gives µm; its classes are the bins of the estimate")
         return PatternClassifier(class_edges_um=tuple(class_edges_um), feature_select=feature_select)
+    from sklearn.calibration import CalibratedClassifierCV
+    from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier
+    from sklearn.feature_selection import SelectKBest, f_classif
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import Pipeline
+    from sklearn.preprocessing import KBinsDiscretizer, StandardScaler
+    from sklearn.svm import SVC
+
     steps = [("impute", _imputer())]
     if name in ("logreg", "svm"):
         steps.append(("scale", StandardScaler()))
@@ -134,6 +133,9 @@ def make_classifier(name: str, *, feature_select: int | None = None, random_stat
 
 def make_regressor(*, random_state: int = 0) -> Pipeline:
     """The eccentricity regressor (µm): impute -> HistGradientBoostingRegressor."""
+    from sklearn.ensemble import HistGradientBoostingRegressor
+    from sklearn.pipeline import Pipeline
+
     return Pipeline([("impute", _imputer()),
                      ("reg", HistGradientBoostingRegressor(max_iter=100, learning_rate=0.1, max_leaf_nodes=15,
                                                            l2_regularization=1.0, early_stopping=False,
@@ -142,6 +144,10 @@ def make_regressor(*, random_state: int = 0) -> Pipeline:
 
 def make_domain_detector(n_rows: int, *, random_state: int = 0) -> Pipeline:
     """The novelty detector of the training domain: impute -> scale -> IsolationForest."""
+    from sklearn.ensemble import IsolationForest
+    from sklearn.pipeline import Pipeline
+    from sklearn.preprocessing import StandardScaler
+
     return Pipeline([("impute", _imputer()), ("scale", StandardScaler()),
                      ("detector", IsolationForest(n_estimators=100, max_samples=min(256, int(n_rows)),
                                                   random_state=random_state))])

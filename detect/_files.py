@@ -1,7 +1,7 @@
 """Model files: ``model.skops`` and its card ``model.card.json``, read safely.
 
-A model file is a zip written by :func:`skops.io.dump` (DESIGN.md, "Model
-file").  Loading never unpickles and never constructs a type that is not on
+A model file is a zip written by :func:`skops.io.dump` (docs/design.md,
+section 2.7 "Model file").  Loading never unpickles and never constructs a type that is not on
 planetvib's own allow-list, :data:`ALLOWED_TYPES`.  The steps, all of which
 only read bytes and JSON until the last one:
 
@@ -101,7 +101,15 @@ ALLOWED_TYPES = frozenset({
 
 
 def card_path(path) -> Path:
-    """The card beside a model file: ``model.skops`` -> ``model.card.json``."""
+    """The card beside a model file: ``model.skops`` -> ``model.card.json``.
+
+    Examples
+    --------
+    >>> card_path("models/gearbox.skops").as_posix()
+    'models/gearbox.card.json'
+    >>> card_path("model").name
+    'model.card.json'
+    """
     path = Path(path)
     stem = path.name[: -len(path.suffix)] if path.suffix else path.name
     return path.with_name(stem + ".card.json")
@@ -215,7 +223,34 @@ def _one_line(exc: BaseException) -> str:
 
 
 def read_card(path) -> dict:
-    """The card beside ``path`` (the model file), checked for its version."""
+    """The card beside ``path`` (the model file), checked for its version.
+
+    Only JSON is read (``planetvib inspect MODEL.skops`` shows a model this
+    way without loading it).
+
+    Raises
+    ------
+    ModelError
+        The card is missing, not JSON, not a card, or newer than
+        :data:`CARD_VERSION` (both versions named).
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> d = tempfile.TemporaryDirectory()
+    >>> _ = (Path(d.name) / "model.card.json").write_text(json.dumps(
+    ...     {"card_version": 1, "selected_model": "rf", "classes": ["none", "severe"]}))
+    >>> card = read_card(Path(d.name) / "model.skops")
+    >>> card["selected_model"], card["classes"]
+    ('rf', ['none', 'severe'])
+    >>> _ = (Path(d.name) / "model.card.json").write_text(json.dumps({"card_version": 99}))
+    >>> read_card(Path(d.name) / "model.skops")
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ModelError: .../model.skops: the model card has version 99, newer than version 1 that planetvib ... reads (written by a newer planetvib); upgrade planetvib
+    >>> d.cleanup()
+    """
     from planetvib import __version__
 
     cp = card_path(path)
@@ -232,16 +267,64 @@ def read_card(path) -> dict:
     if not isinstance(v, int) or isinstance(v, bool) or v < 1:
         raise ModelError(f"{cp}: not a model card (card_version {v!r})")
     if v > CARD_VERSION:
-        made = card.get("planetvib_version", "a newer planetvib")
+        made = card.get("planetvib_version")
+        made = f"planetvib {made}" if made else "a newer planetvib"
         raise ModelError(f"{path}: the model card has version {v}, newer than version {CARD_VERSION} that "
-                         f"planetvib {__version__} reads (written by planetvib {made}); upgrade planetvib")
+                         f"planetvib {__version__} reads (written by {made}); upgrade planetvib")
     return card
+
+
+def _no_estimators():
+    """The stand-in for ``sklearn.utils.all_estimators`` while :func:`skops_io` imports skops (no estimator)."""
+    return []
+
+
+def skops_io():
+    """:mod:`skops.io`, imported without its walk through every module of scikit-learn.
+
+    Importing ``skops.io`` builds skops' default list of trusted estimators
+    (``skops/io/_trusted_types.py``, ``SKLEARN_ESTIMATOR_TYPE_NAMES``) from
+    :func:`sklearn.utils.all_estimators`, which imports every public module of
+    scikit-learn to find its estimator classes (and, through them, pytest and
+    dask when they are installed): 1.3 s of a 4.4 s ``planetvib score`` from a
+    cold start (issue 18).  planetvib never uses that list: it loads only
+    files whose every type is on :data:`ALLOWED_TYPES` (steps 2 and 4 of the
+    module docstring) and passes that list to :func:`skops.io.load` as
+    ``trusted=``.  So, while ``skops.io`` is first imported, that walk is given
+    no estimator: skops' defaults then trust no scikit-learn estimator at all
+    (its internal loss, link and binning types stay trusted), the strictest
+    setting, and every type a planetvib file holds is trusted because
+    planetvib names it.
+
+    The list is built once per process: a program that also loads other
+    skops files and relies on skops' default trust of every scikit-learn
+    estimator imports ``skops.io`` before it loads a planetvib model (then
+    nothing is changed here), or passes its types as ``trusted=``.
+
+    Examples
+    --------
+    >>> sio = skops_io()
+    >>> sio.load.__module__
+    'skops.io._persist'
+    """
+    import sys
+
+    if "skops.io" in sys.modules:
+        return sys.modules["skops.io"]
+    import sklearn.utils
+
+    walk = sklearn.utils.all_estimators
+    sklearn.utils.all_estimators = _no_estimators
+    try:
+        import skops.io
+    finally:
+        sklearn.utils.all_estimators = walk
+    return skops.io
 
 
 def load_bundle(path) -> tuple[dict, dict]:
     """Read a model file and its card safely (module docstring); return (bundle, card)."""
-    import skops.io as sio
-
+    sio = skops_io()
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: no such model file")

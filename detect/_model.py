@@ -21,7 +21,7 @@ from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
 from ._domain import (DomainRules, domain_card, file_verdict, fit_domain, kinematics_check, kinematics_domain,
                       model_importance, speed_check, speed_domain, window_checks)
-from ._files import CARD_VERSION, FORMAT, card_path, load_bundle, sha256
+from ._files import CARD_VERSION, FORMAT, card_path, load_bundle, sha256, skops_io
 from ._patterns import PATTERN_LABELS, PatternRegressor, class_edges
 from ._sensors import describe_channel, describe_encoder, missing_features_error, sensor_columns, sensor_needs
 from ._speed import run_speeds
@@ -91,6 +91,13 @@ def _plain(obj):
     return obj
 
 
+def _check_paths(paths) -> None:
+    """Recording paths, not a feature table (which :meth:`TrainedModel.score_table` scores)."""
+    if isinstance(paths, pd.DataFrame):
+        raise ConfigError("paths", f"a DataFrame of {len(paths)} rows", "recording paths (a path or a list of paths)",
+                          hint="a feature table is scored with TrainedModel.score_table(df)")
+
+
 class TrainedModel:
     """A severity classifier, its eccentricity regressor, its domain and card.
 
@@ -110,6 +117,45 @@ class TrainedModel:
     classes : list of str
         Class names, in the order of the probabilities and of the confusion
         matrix (for severity, the bins' order).
+
+    Examples
+    --------
+    A model trained on a feature table of four runs (two windows each), saved,
+    read back and used on a new file's windows; a real table comes from
+    :func:`planetvib.features.feature_table` (or :meth:`feature_table`, with
+    the model's extraction options) and has hundreds of features.
+
+    >>> import tempfile, warnings
+    >>> import pandas as pd
+    >>> from planetvib.detect import TrainedModel, train
+    >>> table = pd.DataFrame({"file": [f"run{i // 2}.mcap" for i in range(8)], "window": [0, 1] * 4,
+    ...                       "speed_rad_s": [121.0] * 8, "severity": ["none"] * 4 + ["severe"] * 4,
+    ...                       "ring2.ax.rms": [1.0, 1.1, 0.9, 1.0, 2.0, 2.1, 1.9, 2.0],
+    ...                       "ring2.ax.kurtosis": [3.0, 3.1, 2.9, 3.0, 3.0, 2.9, 3.1, 3.0]})
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")          # "n_splits=5 reduced to 2": two runs per class
+    ...     tm = train(table, model="logreg")
+    >>> tm
+    TrainedModel('logreg', target='severity', classes=['none', 'severe'], 2 features)
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     model_file, card_file = tm.save(f"{d}/model.skops")
+    ...     back = TrainedModel.from_file(model_file)
+    >>> card_file.name, back.card["trained_speed_range_rad_s"]
+    ('model.card.json', [121.0, 121.0])
+    >>> [(r["file"], r["class"], round(r["probabilities"]["severe"], 2), r["in_domain"])
+    ...  for r in back.score_table(table)]
+    [('run0.mcap', 'none', 0.21, True), ('run1.mcap', 'none', 0.17, True), ('run2.mcap', 'severe', 0.83, True), ('run3.mcap', 'severe', 0.79, True)]
+    >>> loud = pd.DataFrame({"file": ["loud.mcap"] * 2, "window": [0, 1], "speed_rad_s": [121.0] * 2,
+    ...                      "ring2.ax.rms": [9.0, 9.5], "ring2.ax.kurtosis": [3.0, 3.1]})
+    >>> (r,) = back.score_table(loud)
+    >>> r["class"], r["in_domain"], r["domain_reason"][:62]
+    ('severe', False, '2 of 2 windows lie outside the training domain (more than 25%)')
+    >>> back.predict(loud)[["class", "features_outside", "in_domain"]]
+        class  features_outside  in_domain
+    0  severe                 1      False
+    1  severe                 1      False
+    >>> back.extraction_options()    # what feature_table and score_files extract
+    {'window_revs': 4.0, 'sidebands': 3}
     """
 
     def __init__(self, *, classifier, regressor, domain: dict, feature_names: list[str], classes: list[str],
@@ -218,8 +264,111 @@ class TrainedModel:
         out["in_domain"] = ~a["win_out"]
         return out
 
-    def score_files(self, df: pd.DataFrame, *, read_options=None, recordings=None) -> list[dict]:
-        """Per-file verdicts, aggregated from the windows of each file.
+    def extraction_options(self, kinematics=None) -> dict:
+        """The keywords of :func:`planetvib.features.feature_table` that give this model's features.
+
+        The card's ``extraction`` (``planetvib features`` and the demo store the
+        options their table was made with), else planetvib's default windows
+        (:data:`~planetvib.vocab.DEFAULT_WINDOW_REVS` carrier revolutions,
+        :data:`~planetvib.vocab.DEFAULT_SIDEBANDS` sidebands), without the
+        training table's channel selection: the model picks its features by
+        name, and a file without its channels gets the mapping message.
+        ``kinematics`` (a :class:`~planetvib.features.Kinematics`), given,
+        is added (the class's example shows a call).
+        """
+        opts = dict(self.card.get("extraction") or {"window_revs": vocab.DEFAULT_WINDOW_REVS,
+                                                    "sidebands": vocab.DEFAULT_SIDEBANDS})
+        opts.pop("channels", None)
+        if kinematics is not None:
+            opts["kinematics"] = kinematics
+        return opts
+
+    def feature_table(self, paths, *, read_options=None, kinematics=None, progress=False):
+        """The features of recordings as this model needs them: :func:`planetvib.features.feature_table`
+        with :meth:`extraction_options`.
+
+        Parameters
+        ----------
+        paths : path or list of paths
+            Recording files (any format ``planetvib.data.read_recording``
+            reads) or dataset folders.
+        read_options : mapping, optional
+            ``read_recording``'s keywords for files that do not describe
+            themselves (``sample_rate``, ``channels``, ``speed_rad_s``, ...).
+        kinematics : Kinematics, optional
+            The kinematics of recordings that carry no scenario.
+        progress : bool
+            A progress bar over the files.
+
+        Returns
+        -------
+        (pandas.DataFrame, FeatureReport)
+            The table and the report of :func:`planetvib.features.feature_table`
+            (the files skipped, with their reasons).
+        """
+        from planetvib.features import feature_table
+
+        _check_paths(paths)
+        return feature_table(paths, progress=progress, read_options=read_options,
+                             **self.extraction_options(kinematics))
+
+    def score_files(self, paths, *, read_options=None, kinematics=None, progress=False) -> list[dict]:
+        """Per-file verdicts of recordings: their features (:meth:`feature_table`), then :meth:`score_table`.
+
+        Parameters
+        ----------
+        paths : path or list of paths
+            Recording files or dataset folders (a feature table is scored by
+            :meth:`score_table`).
+        read_options : mapping, optional
+            ``planetvib.data.read_recording``'s keywords (``sample_rate``,
+            ``channels``, ...) for files that do not describe themselves.
+            Each file is read once more for the mesh-line check
+            (``_domain.mesh_line_check``).
+        kinematics : Kinematics, optional
+            The kinematics of recordings that carry no scenario.
+        progress : bool
+            A progress bar over the files.
+
+        Returns
+        -------
+        list of dict
+            As :meth:`score_table`: one per file that could be read, in input
+            order.  A file that could not be read is left out with a
+            warning that gives the reason.
+
+        Raises
+        ------
+        ConfigError
+            ``paths`` is a table (field ``paths``: score it with
+            :meth:`score_table`), or no file could be read (the first
+            file's reason in the hint).
+        MissingSensorsError
+            The files lack a sensor the model needs.
+
+        Examples
+        --------
+        The demo's model and the fresh recording it never saw (``planetvib
+        demo`` writes both, in minutes; the class's example trains a model in
+        a fraction of a second):
+
+        >>> from planetvib.detect import TrainedModel
+        >>> tm = TrainedModel.from_file("demo/model.skops")  # doctest: +SKIP
+        >>> (r,) = tm.score_files(["demo/fresh.mcap"])  # doctest: +SKIP
+        >>> r["class"], round(r["eccentricity_um"], 1), r["n_windows"], round(r["speed_rad_s"])  # doctest: +SKIP
+        ('moderate', 52.3, 44, 250)
+        """
+        df, rep = self.feature_table(paths, read_options=read_options, kinematics=kinematics, progress=progress)
+        if rep.n_ok == 0:
+            hint = "every file was skipped" + (f"; {rep.skipped[0][0]}: {' '.join(str(rep.skipped[0][1]).split())}"
+                                                if rep.skipped else "")
+            raise ConfigError("paths", paths, "at least one readable recording", hint=hint)
+        for f, why in rep.skipped:
+            warnings.warn(f"skipped {f}: {why}", stacklevel=2)
+        return self.score_table(df, read_options={} if read_options is None else read_options)
+
+    def score_table(self, df: pd.DataFrame, *, read_options=None, recordings=None) -> list[dict]:
+        """Per-file verdicts of a feature table, aggregated from the windows of each file.
 
         The verdict of a file is the class of the highest mean probability
         over its windows; its eccentricity is the median of the windows'
@@ -244,7 +393,8 @@ class TrainedModel:
         Returns
         -------
         list of dict
-            One per file, in order of first appearance, JSON-serialisable:
+            One per file (of the ``file`` column), in order of first
+            appearance, JSON-serialisable:
             ``file``; ``class``; ``probabilities`` (class -> mean
             probability); ``eccentricity_um`` (µm or None); ``n_windows``;
             ``speed_rad_s`` (the median of the file's rows' measured
@@ -272,7 +422,10 @@ class TrainedModel:
         and rad/s).  A file without a speed, or a model without a trained
         speed range, is not checked for speed.
         """
-        if not isinstance(df, pd.DataFrame) or "file" not in df.columns:
+        if not isinstance(df, pd.DataFrame):
+            raise ConfigError("features", "a table without a 'file' column", "a feature table with a 'file' column",
+                              hint="recordings are scored by their paths with score_files")
+        if "file" not in df.columns:
             raise ConfigError("features", "a table without a 'file' column", "a feature table with a 'file' column")
         X = self._matrix(df)
         a = self._predict_arrays(X)
@@ -286,7 +439,7 @@ class TrainedModel:
         return [self._score_file(df, X, a, np.flatnonzero(files == f), str(f), speeds, signal) for f in order]
 
     def _score_file(self, df, X, a, idx, f, speeds, signal) -> dict:
-        """One file's result of :meth:`score_files` (rows ``idx`` of the table)."""
+        """One file's result of :meth:`score_table` (rows ``idx`` of the table)."""
         p = a["proba"][idx].mean(axis=0)
         e = a["ecc"][idx]
         ecc = float(np.median(e)) if self.regressor is not None and np.isfinite(e).all() else None
@@ -375,9 +528,9 @@ class TrainedModel:
         (Path, Path)
             The model file and the card file.
         """
-        import skops.io as sio
-
         from planetvib._io import atomic_path
+
+        sio = skops_io()
 
         path = Path(path)
         bundle = {"format": FORMAT, "card_version": CARD_VERSION, "feature_names": list(self.feature_names),
@@ -442,12 +595,34 @@ class TrainedModel:
 
 
 def scores_frame(results: list[dict]) -> pd.DataFrame:
-    """One row per file of :meth:`TrainedModel.score_files` (for a table or ``--csv``).
+    """One row per file of :meth:`TrainedModel.score_files` or :meth:`~TrainedModel.score_table` (for a table
+    or ``--csv``).
 
     Columns ``file``, ``verdict`` (the class, with "(unreliable: outside
     the training domain)" appended out of domain), ``class``,
     ``prob_<class>`` ..., ``eccentricity_um``, ``n_windows``, ``speed_rad_s``
     (None without it), ``in_domain``, ``domain_reason``.
+
+    Examples
+    --------
+    Two files' results (as :meth:`TrainedModel.score_files` gives them, here
+    with the keys the table takes):
+
+    >>> results = [
+    ...     {"file": "a.mcap", "class": "none", "probabilities": {"none": 0.9, "severe": 0.1},
+    ...      "eccentricity_um": 1.5, "n_windows": 4, "speed_rad_s": 121.0, "in_domain": True, "domain_reason": None},
+    ...     {"file": "b.mcap", "class": "severe", "probabilities": {"none": 0.2, "severe": 0.8},
+    ...      "eccentricity_um": 70.2, "n_windows": 4, "speed_rad_s": 450.0, "in_domain": False,
+    ...      "domain_reason": "speed 450 rad/s lies outside the trained range 100-300 rad/s"}]
+    >>> t = scores_frame(results)
+    >>> print(t[["file", "class", "prob_severe", "eccentricity_um", "in_domain"]].to_string(index=False))
+      file  class  prob_severe  eccentricity_um  in_domain
+    a.mcap   none          0.1              1.5       True
+    b.mcap severe          0.8             70.2      False
+    >>> t["verdict"].tolist()
+    ['none', 'severe (unreliable: outside the training domain)']
+    >>> t["domain_reason"].tolist()
+    ['', 'speed 450 rad/s lies outside the trained range 100-300 rad/s']
     """
     rows = []
     for r in results:
@@ -595,7 +770,7 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
     Parameters
     ----------
     df : pandas.DataFrame
-        A feature table (DESIGN.md, "Feature table"): one row per window.
+        A feature table (docs/design.md, section 2.6 "Feature table"): one row per window.
         Feature columns follow :data:`~planetvib.detect.FEATURE_RULE`;
         columns that are NaN in every row or constant are left out with a
         warning.
@@ -676,6 +851,25 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
         a bad ``model``/``feature_select``/``n_splits``/``sensors``, or a
         sensor set the table has no feature of (the message names the
         kinds it has).
+
+    Examples
+    --------
+    The demo's feature table (``planetvib demo`` writes it: 431 windows of 54
+    simulated runs, 647 features): the five candidates compared under grouped
+    folds and the best refitted, with the eccentricity regressor (minutes on
+    two cores; :class:`TrainedModel`'s example trains on a handful of rows in
+    a fraction of a second):
+
+    >>> import pandas as pd
+    >>> from planetvib.detect import train
+    >>> table = pd.read_parquet("demo/features.parquet")  # doctest: +SKIP
+    >>> tm = train(table, progress=True)  # doctest: +SKIP
+    >>> {n: round(f["balanced_accuracy_mean"], 2) for n, f in tm.card["cv"]["candidates"].items()}  # doctest: +SKIP
+    {'logreg': 0.69, 'rf': 0.7, 'hgb': 0.78, 'svm': 0.68, 'patterns': 0.92}
+    >>> tm.card["selected_model"], tm.card["regressor"]["model"], round(tm.card["regressor"]["mae_um"], 1)  # doctest: +SKIP
+    ('patterns', 'PatternRegressor', 4.4)
+    >>> tm.save("model.skops")  # doctest: +SKIP
+    (PosixPath('model.skops'), PosixPath('model.card.json'))
     """
     _check_model_arg(model)
     if isinstance(n_splits, bool) or not isinstance(n_splits, (int, np.integer)) or n_splits < 2:
@@ -704,63 +898,66 @@ def _fit_domain(p: Prepared, clf, Xc: np.ndarray, *, random_state: int) -> tuple
     return domain, DomainRules(p.feature_names, imp, method)
 
 
-def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_state, n_jobs, progress, sensors):
-    Xc = finite_or_nan(p.X)
-
+def _choose(p: Prepared, *, model, k_sel, n_splits, random_state, n_jobs, progress) -> tuple[str, str, list | None, dict]:
+    """The candidates compared under grouped folds (when the groups allow it) and the one chosen:
+    ``(chosen, selected_by, folds or None, the card's cv)``."""
     fewest, problem = _cv.grouping_problem(p.y, p.groups, p.classes)
     cv_card: dict[str, Any] = {"metric": "balanced_accuracy", "grouped_possible": problem is None}
-    folds = None
-    if problem is None:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            folds = _cv.grouped_folds(p.y, p.groups, n_splits=n_splits, random_state=random_state,
-                                      classes=p.classes)
-        for w in caught:
-            warnings.warn(str(w.message), stacklevel=3)
-        names = CANDIDATES if model == "auto" else (model,)
-        comp = compare_candidates(p, names, folds, feature_select=k_sel, random_state=random_state,
-                                  n_jobs=n_jobs, progress=progress)
-        chosen = best_candidate(comp["figures"]) if model == "auto" else model
-        selected_by = ("highest mean grouped balanced accuracy among " + ", ".join(names)
-                       if model == "auto" else "named by the user")
-        cv_card.update({"splitter": _splitter_text(len(folds), p.group_column, random_state),
-                        "n_splits": len(folds), "candidates": comp["figures"]})
-    else:
+    if problem is not None:
         chosen = DEFAULT_MODEL if model == "auto" else model
         selected_by = (f"default ({DEFAULT_MODEL}): the candidates could not be compared" if model == "auto"
                        else "named by the user (not evaluated)")
         cv_card.update({"reason": problem, "splitter": None, "n_splits": 0, "candidates": {}})
-        warnings.warn(f"{problem}; training {chosen!r} without a grouped figure", stacklevel=3)
+        # stacklevel 4: the caller of train (train -> _train -> _choose)
+        warnings.warn(f"{problem}; training {chosen!r} without a grouped figure", stacklevel=4)
+        return chosen, selected_by, None, cv_card
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        folds = _cv.grouped_folds(p.y, p.groups, n_splits=n_splits, random_state=random_state, classes=p.classes)
+    for w in caught:
+        warnings.warn(str(w.message), stacklevel=4)
+    names = CANDIDATES if model == "auto" else (model,)
+    comp = compare_candidates(p, names, folds, feature_select=k_sel, random_state=random_state,
+                              n_jobs=n_jobs, progress=progress)
+    chosen = best_candidate(comp["figures"]) if model == "auto" else model
+    selected_by = ("highest mean grouped balanced accuracy among " + ", ".join(names)
+                   if model == "auto" else "named by the user")
+    cv_card.update({"splitter": _splitter_text(len(folds), p.group_column, random_state),
+                    "n_splits": len(folds), "candidates": comp["figures"]})
+    return chosen, selected_by, folds, cv_card
 
-    clf = make_candidate(chosen, p, feature_select=k_sel, random_state=random_state)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        clf.fit(Xc, _cv.fit_target(clf, p))
 
+def _fit_regressor(p: Prepared, Xc: np.ndarray, folds, *, random_state, n_jobs, progress) -> tuple[Any, dict | None]:
+    """The eccentricity regressor (µm) fitted on the rows with a known eccentricity, with its grouped
+    out-of-fold MAE when there are folds: ``(regressor, the card's regressor)``, ``(None, None)`` without
+    a usable ``eccentricity_um``."""
     ecc = _regression_target(p)
-    reg, reg_card = None, None
-    if ecc is not None:
-        known = np.isfinite(ecc)
-        reg = regressor_for(p, random_state=random_state)
-        target = _cv.regression_target(reg, p)
-        reg_card = {"target": "eccentricity_um", "unit": "µm", "model": estimator_name(reg),
-                    "rows": int(known.sum()), "mae_um": None}
-        if folds is not None:
-            t = time.perf_counter()
-            pred = _cv.oof_regression(reg, Xc, target, folds, n_jobs=n_jobs)
-            ok = np.isfinite(pred) & known
-            reg_card["mae_um"] = float(np.mean(np.abs(pred[ok] - ecc[ok]))) if ok.any() else None
-            reg_card["mae_um_folds"] = [float(np.mean(np.abs(pred[te][ok[te]] - ecc[te][ok[te]])))
-                                        for _, te in folds if ok[te].any()]
-            if progress:
-                print(f"[planetvib train] eccentricity regressor: MAE {reg_card['mae_um']:.2f} µm over "
-                      f"{len(folds)} grouped folds ({time.perf_counter() - t:.1f} s)", file=sys.stderr, flush=True)
-        fit_rows = known if target.ndim == 1 else np.isfinite(target).all(axis=1)
-        reg.fit(Xc[fit_rows], target[fit_rows])
-        cv_card["regressor_mae_um"] = reg_card["mae_um"]
+    if ecc is None:
+        return None, None
+    known = np.isfinite(ecc)
+    reg = regressor_for(p, random_state=random_state)
+    target = _cv.regression_target(reg, p)
+    reg_card = {"target": "eccentricity_um", "unit": "µm", "model": estimator_name(reg),
+                "rows": int(known.sum()), "mae_um": None}
+    if folds is not None:
+        t = time.perf_counter()
+        pred = _cv.oof_regression(reg, Xc, target, folds, n_jobs=n_jobs)
+        ok = np.isfinite(pred) & known
+        reg_card["mae_um"] = float(np.mean(np.abs(pred[ok] - ecc[ok]))) if ok.any() else None
+        reg_card["mae_um_folds"] = [float(np.mean(np.abs(pred[te][ok[te]] - ecc[te][ok[te]])))
+                                    for _, te in folds if ok[te].any()]
+        if progress:
+            print(f"[planetvib train] eccentricity regressor: MAE {reg_card['mae_um']:.2f} µm over "
+                  f"{len(folds)} grouped folds ({time.perf_counter() - t:.1f} s)", file=sys.stderr, flush=True)
+    fit_rows = known if target.ndim == 1 else np.isfinite(target).all(axis=1)
+    reg.fit(Xc[fit_rows], target[fit_rows])
+    return reg, reg_card
 
-    domain, rules = _fit_domain(p, clf, Xc, random_state=random_state)
-    card = {
+
+def _model_card(p: Prepared, df: pd.DataFrame, *, chosen, selected_by, k_sel, clf, reg, cv_card, reg_card,
+                domain, rules, sensors, random_state) -> dict:
+    """The model card of a trained model (its keys: :func:`train`)."""
+    return {
         "card_version": CARD_VERSION,
         **_versions(),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -788,5 +985,24 @@ def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_stat
         "evaluation": None,
         "random_state": int(random_state),
     }
+
+
+def _train(p: Prepared, df: pd.DataFrame, *, model, k_sel, n_splits, random_state, n_jobs, progress, sensors):
+    """The steps of :func:`train` on a prepared table: choose the candidate, fit it, fit the regressor and
+    the domain, write the card."""
+    Xc = finite_or_nan(p.X)
+    chosen, selected_by, folds, cv_card = _choose(p, model=model, k_sel=k_sel, n_splits=n_splits,
+                                                  random_state=random_state, n_jobs=n_jobs, progress=progress)
+    clf = make_candidate(chosen, p, feature_select=k_sel, random_state=random_state)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        clf.fit(Xc, _cv.fit_target(clf, p))
+    reg, reg_card = _fit_regressor(p, Xc, folds, random_state=random_state, n_jobs=n_jobs, progress=progress)
+    if reg_card is not None:
+        cv_card["regressor_mae_um"] = reg_card["mae_um"]
+    domain, rules = _fit_domain(p, clf, Xc, random_state=random_state)
+    card = _model_card(p, df, chosen=chosen, selected_by=selected_by, k_sel=k_sel, clf=clf, reg=reg,
+                       cv_card=cv_card, reg_card=reg_card, domain=domain, rules=rules, sensors=sensors,
+                       random_state=random_state)
     return TrainedModel(classifier=clf, regressor=reg, domain=domain, feature_names=p.feature_names,
                         classes=p.classes, card=card)

@@ -275,7 +275,7 @@ def test_users_recordings_target_and_group_columns():
     tm = train(df, target="condition", model="logreg")
     assert tm.classes == ["healthy", "worn"] and tm.regressor is None
     assert tm.card["group_column"] == "file" and tm.card["bins"] is None
-    res = tm.score_files(df)
+    res = tm.score_table(df)
     assert all(r["eccentricity_um"] is None for r in res)
     with pytest.raises(ConfigError, match=r"target: got 'wear'.*condition"):
         train(df, target="wear")

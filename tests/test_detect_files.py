@@ -76,7 +76,7 @@ def test_save_writes_model_and_card_and_round_trips(saved):
     back = TrainedModel.from_file(path)
     assert back.classes == tm.classes and back.feature_names == tm.feature_names
     pd.testing.assert_frame_equal(back.predict(df), tm.predict(df))
-    assert back.score_files(df) == tm.score_files(df)
+    assert back.score_table(df) == tm.score_table(df)
 
 
 @pytest.mark.parametrize("name", CANDIDATES)
@@ -182,7 +182,7 @@ def test_scoring_a_table_without_the_models_features_is_refused(trained):
     short = df.drop(columns=["ring2.ax.f002", "ring2.ax.f007", "ring2.ax.f009"])
     with pytest.raises(ModelError, match=r"lacks 3 of the model's 10 features: ring2\.ax\.f002, ring2\.ax\.f007, "
                                          r"ring2\.ax\.f009"):
-        tm.score_files(short)
+        tm.score_table(short)
     with pytest.raises(ModelError, match="lacks 3"):
         tm.predict(short)
 
@@ -216,7 +216,7 @@ def _assert_same(a, b):
 def test_score_files_equals_predict_aggregated_by_hand(trained):
     df, tm = trained
     new = make_table(runs_per_class=1, windows=7, seed=11, prefix="new")
-    res = tm.score_files(new)
+    res = tm.score_table(new)
     pred = tm.predict(new)
     assert [r["file"] for r in res] == list(dict.fromkeys(new["file"]))
     probs = [f"prob_{c}" for c in tm.classes]
@@ -231,7 +231,7 @@ def test_score_files_equals_predict_aggregated_by_hand(trained):
         assert r["n_windows"] == len(rows) == 7
         # one file alone gets the same verdict as inside the whole table (floats to
         # rounding: BLAS blocks a batch of other size differently in the last bit)
-        alone = tm.score_files(new[new["file"] == r["file"]])
+        alone = tm.score_table(new[new["file"] == r["file"]])
         assert len(alone) == 1
         _assert_same(alone[0], r)
     json.dumps(res, allow_nan=False)
@@ -247,9 +247,9 @@ def test_out_of_domain_files_are_marked_unreliable():
     tm = train(df, model="logreg")
     inside = make_table(runs_per_class=1, windows=8, n_feat=20, sep=0.0, seed=21, prefix="in")
     outside = make_table(runs_per_class=1, windows=8, n_feat=20, sep=0.0, loc=8.0, seed=22, prefix="out")
-    res_in = tm.score_files(inside)
+    res_in = tm.score_table(inside)
     assert all(r["in_domain"] and r["domain_reason"] is None for r in res_in)
-    res_out = tm.score_files(outside)
+    res_out = tm.score_table(outside)
     for r in res_out:
         assert r["in_domain"] is False and r["reliable"] is False
         assert "8 of 8 windows lie outside the training domain" in r["domain_reason"]
@@ -268,9 +268,9 @@ def test_score_files_is_fast_after_the_first_call():
     tm = train(df, model="logreg")
     one = make_table(runs_per_class=1, windows=10, n_feat=200, seed=3).head(40)
     one["file"] = "/rec/ten_seconds.mcap"
-    tm.score_files(one)
+    tm.score_table(one)
     t = time.perf_counter()
-    res = tm.score_files(one)
+    res = tm.score_table(one)
     dt = time.perf_counter() - t
     print(f"score_files, 40 windows x 200 features: {dt * 1e3:.1f} ms")
     assert len(res) == 1 and res[0]["n_windows"] == 40

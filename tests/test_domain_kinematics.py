@@ -88,7 +88,7 @@ def _score(tm, path: Path, rate_factor: float, *, tacho: bool, signals: bool = T
         warnings.simplefilter("ignore")
         df = extract_features(read_recording(path, **ro), window_revs=EXTRACT["window_revs"],
                               kinematics=Kinematics.from_preset("paper_compound", speed_rad_s=SPEED))
-    (res,) = tm.score_files(df, read_options=ro if signals else None)
+    (res,) = tm.score_table(df, read_options=ro if signals else None)
     json.dumps(res, allow_nan=False)
     return res
 
@@ -149,9 +149,9 @@ def test_the_same_recording_at_its_true_rate_stays_in_domain(sim_model, held_out
 
 def test_kinematic_labels_of_another_gear_set_are_refused(sim_model, held_out):
     rows = held_out["rows"]
-    assert sim_model.score_files(rows)[0]["in_domain"] is True
+    assert sim_model.score_table(rows)[0]["in_domain"] is True
     other = rows.assign(mesh_hz=rows["mesh_hz"] * 1.05)
-    r = sim_model.score_files(other)[0]
+    r = sim_model.score_table(other)[0]
     assert r["in_domain"] is False and r["domain"]["kinematics"]["labels"]["ok"] is False
     assert re.match(r"the recording's labels put the mesh at 49(\.0\d*)? periods per input revolution .*, the model's "
                     r"kinematics at 46\.67: another gear set", r["domain_reason"])
@@ -218,14 +218,14 @@ def test_five_time_domain_features_out_of_300_put_a_file_out_of_domain(tmp_path)
     assert len(tm.feature_names) == 300
     new = _wide_table(1, runs=1, windows=7, prefix="new")
     one = new[new["file"] == new["file"].iloc[0]].copy()
-    assert tm.score_files(one)[0]["in_domain"] is True
+    assert tm.score_table(one)[0]["in_domain"] is True
     # the case: rms, std, peak, p2p and kurtosis far outside in every window
     bad = one.copy()
     for t in ("rms", "std", "peak", "p2p", "kurtosis"):
         bad[f"{CH}.{t}"] = bad[f"{CH}.{t}"] * 100.0
     # five more features outside in every window, and still fewer than 10 % of the 300
     assert ((tm.predict(bad)["features_outside"] - tm.predict(one)["features_outside"]) == 5).all()
-    r = tm.score_files(bad)[0]
+    r = tm.score_table(bad)[0]
     rules = r["domain"]["rules"]
     assert rules["features"]["windows"] == 0          # 5 of 300: the 10 % rule alone let it through
     assert rules["families"]["windows"] == 7 and r["in_domain"] is False
@@ -236,7 +236,7 @@ def test_five_time_domain_features_out_of_300_put_a_file_out_of_domain(tmp_path)
             "(amplitude) in 7 windows (4 of its 5 features outside, above: rms, std, peak, p2p)") in r["domain_reason"]
     # one amplitude statistic alone is not most of its family
     single = one.assign(**{f"{CH}.rms": one[f"{CH}.rms"] * 100.0})
-    assert tm.score_files(single)[0]["domain"]["rules"]["families"]["windows"] == 0
+    assert tm.score_table(single)[0]["domain"]["rules"]["families"]["windows"] == 0
 
 
 def test_feature_families_follow_features_md_split_by_unit_kind():
@@ -276,9 +276,9 @@ def test_a_file_out_in_the_family_the_model_leans_on_is_out_of_domain_and_the_re
                                                                         "RandomForestClassifier")
     new = _leaning_table(3, runs=1, windows=6, prefix="new")
     one = new[new["file"] == new["file"].iloc[0]].copy()
-    assert tm.score_files(one)[0]["in_domain"] is True
+    assert tm.score_table(one)[0]["in_domain"] is True
     bad = one.assign(**{f"a1.{n}": one[f"a1.{n}"] + 50.0 for n in ("mesh1", "mesh1.sb-1c", "mesh1.sb+1c")})
-    r = tm.score_files(bad)[0]
+    r = tm.score_table(bad)[0]
     rules = r["domain"]["rules"]
     # 3 of 40 mesh lines, 3 of 100 features: neither the family rule nor the 10 % rule sees it
     assert rules["families"]["windows"] == 0 and rules["features"]["windows"] == 0

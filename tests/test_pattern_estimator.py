@@ -178,8 +178,8 @@ def test_a_pattern_model_trains_evaluates_saves_and_scores(tmp_path):
     assert rep["model"] == "patterns" and rep["balanced_accuracy"] > 0.9 and rep["mae_um"] < 3.0
     tm.save(tmp_path / "m.skops")
     back = TrainedModel.from_file(tmp_path / "m.skops")
-    got = back.score_files(df)
-    assert got == tm.score_files(df)
+    got = back.score_table(df)
+    assert got == tm.score_table(df)
     est = {r["file"]: r["eccentricity_um"] for r in got}
     truth = df.groupby("file")["eccentricity_um"].first()
     assert np.mean([abs(est[f] - truth[f]) for f in truth.index]) < 3.0

@@ -264,7 +264,7 @@ def both_model(table):
 
 def test_score_without_the_encoders_names_them_and_the_mapping(table, both_model):
     with pytest.raises(MissingSensorsError) as exc:
-        both_model.score_files(table.drop(columns=ENCODERS))
+        both_model.score_table(table.drop(columns=ENCODERS))
     err = exc.value
     assert isinstance(err, ModelError)
     msg = str(err)

@@ -121,12 +121,12 @@ def test_the_speed_measured_over_the_windows_comes_first():
     assert tm.card["trained_speed_range_rad_s"] == pytest.approx([100.0, 202.0])
     probe = df[df["speed_rad_s"] == 200.0].assign(file="probe", speed_rad_s=200.0)
     probe[MEASURED_SPEED] = 450.0                 # measured: the file's speed, whatever its label
-    r = tm.score_files(probe)[0]
+    r = tm.score_table(probe)[0]
     assert r["speed_rad_s"] == 450.0 and r["domain"]["speed"]["speed_column"] == MEASURED_SPEED
     assert r["domain_reason"].startswith("speed 450 rad/s lies outside the trained range 100-202 rad/s")
     # a file whose windows have no measured speed falls back to its label (the model keeps the column:
     # the measured speed is a shared feature of every sensor set)
-    r = tm.score_files(probe.assign(**{MEASURED_SPEED: np.nan}))[0]
+    r = tm.score_table(probe.assign(**{MEASURED_SPEED: np.nan}))[0]
     assert r["speed_rad_s"] == 200.0 and r["domain"]["speed"]["speed_column"] == "speed_rad_s"
 
 
@@ -380,21 +380,21 @@ def test_the_card_records_the_trained_speed_range(low_model):
 
 
 def test_a_recording_outside_the_trained_speeds_is_out_of_domain(table, low_model):
-    r = low_model.score_files(at_speed(table, 450.0))[0]
+    r = low_model.score_table(at_speed(table, 450.0))[0]
     assert r["in_domain"] is False and r["reliable"] is False and r["speed_rad_s"] == 450.0
     assert r["domain_reason"].startswith("speed 450 rad/s lies outside the trained range 100-300 rad/s (150 rad/s "
                                          "above it, more than the tolerance of 10 rad/s)")
     sp = r["domain"]["speed"]
     assert sp["in_range"] is False and sp["trained_range_rad_s"] == [100.0, 300.0] and sp["tolerance_rad_s"] == 10.0
     # the same features at a trained speed: in domain, nothing said about speed in the reason
-    r = low_model.score_files(at_speed(table, 200.0))[0]
+    r = low_model.score_table(at_speed(table, 200.0))[0]
     assert r["in_domain"] is True and r["domain_reason"] is None
     assert r["domain"]["speed"]["in_range"] is True
     assert r["domain"]["speed"]["check"] == ("speed 200 rad/s within the trained range 100-300 rad/s "
                                              "(tolerance 10 rad/s)")
     # just outside, within the tolerance; and below the range
-    assert low_model.score_files(at_speed(table, 308.0))[0]["in_domain"] is True
-    r = low_model.score_files(at_speed(table, 80.0))[0]
+    assert low_model.score_table(at_speed(table, 308.0))[0]["in_domain"] is True
+    r = low_model.score_table(at_speed(table, 80.0))[0]
     assert r["in_domain"] is False and r["domain_reason"].startswith("speed 80 rad/s lies outside the trained range "
                                                                      "100-300 rad/s (20 rad/s below it")
 
@@ -402,12 +402,12 @@ def test_a_recording_outside_the_trained_speeds_is_out_of_domain(table, low_mode
 def test_the_files_speed_is_the_median_of_its_rows(table, low_model):
     rows = at_speed(table, 450.0)
     rows.iloc[:3, rows.columns.get_loc("speed_rad_s")] = 200.0      # 3 of 12 windows at 200: median 450
-    r = low_model.score_files(rows)[0]
+    r = low_model.score_table(rows)[0]
     assert r["speed_rad_s"] == 450.0 and r["in_domain"] is False
 
 
 def test_a_recording_without_a_speed_is_not_checked_for_it(table, low_model):
-    r = low_model.score_files(at_speed(table, 450.0).drop(columns=["speed_rad_s"]))[0]
+    r = low_model.score_table(at_speed(table, 450.0).drop(columns=["speed_rad_s"]))[0]
     assert r["in_domain"] is True and r["speed_rad_s"] is None
     assert r["domain"]["speed"]["in_range"] is None
     assert r["domain"]["speed"]["check"] == ("speed not checked: the file's rows carry no input.speed_rad_s or "
@@ -419,13 +419,13 @@ def test_the_speed_domain_survives_the_model_file_and_old_models_keep_working(ta
     tm = TrainedModel.from_file(path)
     assert tm.speed_domain["range_rad_s"] == [100.0, 300.0]
     assert tm.card["trained_speed_range_rad_s"] == [100.0, 300.0]
-    assert tm.score_files(at_speed(table, 450.0))[0]["domain_reason"].startswith("speed 450 rad/s lies outside")
+    assert tm.score_table(at_speed(table, 450.0))[0]["domain_reason"].startswith("speed 450 rad/s lies outside")
     # a model from before the speed range: domain without it, card without it
     tm.domain.pop("speed")
     assert tm.speed_domain["range_rad_s"] == [100.0, 300.0]          # the card still says it
     del tm.card["trained_speed_range_rad_s"], tm.card["trained_speeds_rad_s"]
     assert tm.speed_domain is None
-    r = tm.score_files(at_speed(table, 450.0))[0]
+    r = tm.score_table(at_speed(table, 450.0))[0]
     assert r["in_domain"] is True and r["domain_reason"] is None
     assert r["domain"]["speed"]["check"].startswith("speed not checked: the model records no trained speed range")
     # a model trained on a table without speeds has none either

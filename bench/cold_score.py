@@ -1,0 +1,140 @@
+"""``planetvib score`` of one recording from a cold start against the same file scored in-process (issue 18).
+
+"Cold" is what a user meets: a new process (``planetvib score FILE --model MODEL.skops``) that imports
+planetvib, loads the model and computes the features, with numba's on-disk cache already warm (one run
+first, not counted) and the OS file cache warm.  "Warm" is the same file scored in a process that has
+already loaded the model and scored once: ``TrainedModel.score_files([FILE])`` (its features and the
+verdict).  Both are measured in the same run; each figure is the median of ``--runs`` runs, the cold one
+as wall time and as the CPU time of the child process (user + system: less disturbed by other work on a
+shared machine than the wall time).
+
+Run: ``python bench/cold_score.py --model demo/model.skops [FILE] [--runs 5] [--profile]``.  Without FILE a
+10 s recording is simulated (``planetvib simulate --duration 10``) into a temporary folder.  ``--profile``
+adds, for one more cold run each, the import times (``python -X importtime``: the largest top-level
+imports, cumulative) and the slowest functions of ``cProfile``.  Last line
+``cold_s=<a> cold_cpu_s=<b> warm_s=<c>``.
+
+Measured (AMD EPYC, 2 cores shared with other work; the demo's model, ``planetvib demo``, and a 10 s
+``planetvib simulate`` recording): see the report of issue 18 and docs/design.md, section 4.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+from _machine import cpu_name  # bench/_machine.py (bench/ is the script's folder, first on sys.path)
+
+
+def entry() -> list[str]:
+    """How a user starts planetvib: this interpreter's ``planetvib`` script, else ``python -m``."""
+    script = Path(sys.executable).with_name("planetvib")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "planetvib.cli.main"]
+
+
+def as_python(argv: list[str], *flags: str) -> list[str]:
+    """``argv`` (from :func:`entry`) run by this interpreter with ``flags`` before the script."""
+    return [sys.executable, *flags] + (argv if argv[0] != sys.executable else argv[1:])
+
+
+def run_cold(argv: list[str]) -> tuple[float, float]:
+    """One cold run: (wall s, CPU s of the child: user + system)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    done = subprocess.run(argv, capture_output=True, text=True)
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({done.returncode}):\n{done.stderr}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def warm_times(model: Path, path: Path, runs: int) -> list[float]:
+    """``score_files([path])`` of a model loaded once, after one call that is not counted."""
+    from planetvib.detect import TrainedModel
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tm = TrainedModel.from_file(model)
+        tm.score_files([path])
+        out = []
+        for _ in range(runs):
+            t = time.perf_counter()
+            tm.score_files([path])
+            out.append(time.perf_counter() - t)
+    return out
+
+
+def import_times(argv: list[str], top: int = 15) -> list[tuple[float, str]]:
+    """The ``top`` largest imports of one cold run (cumulative s, at most three levels deep), from
+    ``python -X importtime``."""
+    done = subprocess.run(as_python(argv, "-X", "importtime"), capture_output=True, text=True)
+    rows = []
+    for line in done.stderr.splitlines():
+        m = re.match(r"import time:\s+\d+ \|\s+(\d+) \| ( *)(\S+)", line)
+        if m and len(m[2]) <= 5:
+            rows.append((int(m[1]) / 1e6, " " * len(m[2]) + m[3]))
+    return sorted(rows, reverse=True)[:top]
+
+
+def profile_top(argv: list[str], top: int = 25) -> str:
+    """The slowest functions (cumulative) of one cold run under cProfile."""
+    import io
+    import pstats
+
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "score.prof"
+        subprocess.run(as_python(argv, "-m", "cProfile", "-o", str(out)), capture_output=True, check=True)
+        s = io.StringIO()
+        pstats.Stats(str(out), stream=s).sort_stats("cumulative").print_stats(top)
+        return s.getvalue()
+
+
+def simulated(folder: Path) -> Path:
+    """A 10 s recording of ``planetvib simulate`` (its default scenario)."""
+    path = folder / "r10.mcap"
+    subprocess.run(entry() + ["simulate", "--duration", "10", "--quiet", "-o", str(path)], check=True,
+                   capture_output=True)
+    return path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("file", nargs="?", type=Path, help="the recording (default: a 10 s simulation)")
+    ap.add_argument("--model", type=Path, required=True, help="a model file (planetvib demo writes one)")
+    ap.add_argument("--runs", type=int, default=5, help="runs of each (median)")
+    ap.add_argument("--profile", action="store_true", help="import times and cProfile of one cold run")
+    a = ap.parse_args()
+    os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(tempfile.gettempdir()) / "nb_cache"))
+    with tempfile.TemporaryDirectory() as d:
+        path = a.file or simulated(Path(d))
+        size_mb = path.stat().st_size / 1e6
+        argv = entry() + ["score", str(path), "--model", str(a.model)]
+        run_cold(argv)                                  # numba's cache and the OS file cache, warmed
+        cold = [run_cold(argv) for _ in range(a.runs)]
+        warm = warm_times(a.model, path, a.runs)
+        if a.profile:
+            print("largest imports of a cold run (cumulative s; indented: imported by the line above it):")
+            for s, name in import_times(argv):
+                print(f"  {s:6.3f}  {name}")
+            print(profile_top(argv))
+    wall, cpu = statistics.median(w for w, _ in cold), statistics.median(c for _, c in cold)
+    print(f"planetvib score of {path.name} ({size_mb:.1f} MB) with {a.model.name}, CPU {cpu_name()}, "
+          f"median of {a.runs}:")
+    print(f"  cold (new process): {wall:.2f} s wall, {cpu:.2f} s CPU   (wall of each run: "
+          + ", ".join(f"{w:.2f}" for w, _ in cold) + ")")
+    print(f"  warm (in-process score_files): {statistics.median(warm):.3f} s   (each run: "
+          + ", ".join(f"{w:.3f}" for w in warm) + ")")
+    print(f"cold_s={wall:.2f} cold_cpu_s={cpu:.2f} warm_s={statistics.median(warm):.3f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,195 @@
+"""Scoring from a cold start (issue 18) and the names of scoring (issue 17, item 5).
+
+* ``import planetvib.detect`` imports its submodules when a name is first used (``planetvib score`` needs
+  neither the evaluation nor scikit-learn's walk of every module that ``import skops.io`` makes);
+  ``bench/cold_score.py`` measures the time.
+* ``TrainedModel.score_files`` takes recording paths, ``TrainedModel.score_table`` a feature table; both
+  give the same verdicts, and ``planetvib score`` prints them, its reasons naming the command's flags.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from planetvib.errors import ConfigError, ModelError
+
+RATE = 2560.0
+
+
+def in_new_process(code: str) -> str:
+    """What ``code`` prints, run by a new interpreter (nothing imported yet)."""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def test_the_package_imports_nothing_until_a_name_is_used_and_skops_does_not_walk_sklearn():
+    """One new process: ``planetvib.detect`` alone imports no scikit-learn; the model imports neither the
+    evaluation nor the candidates' learners; skops comes without its walk of every scikit-learn module
+    (its default list of trusted estimators is empty, ``all_estimators`` is sklearn's own again)."""
+    out = in_new_process(
+        "import sys, planetvib.detect as d\n"
+        "print('sklearn' in sys.modules, 'planetvib.detect._model' in sys.modules)\n"
+        "d.TrainedModel, d.scores_frame\n"
+        "print('planetvib.detect._model' in sys.modules, 'planetvib.detect._evaluate' in sys.modules,\n"
+        "      'sklearn.calibration' in sys.modules, 'sklearn.ensemble' in sys.modules)\n"
+        "from planetvib.detect._files import skops_io\n"
+        "sio = skops_io()\n"
+        "import sklearn.utils, skops.io._trusted_types as t\n"
+        "print(sio is sys.modules['skops.io'], t.SKLEARN_ESTIMATOR_TYPE_NAMES,\n"
+        "      sklearn.utils.all_estimators.__module__, 'sklearn.gaussian_process' in sys.modules)")
+    assert out.splitlines() == ["False False", "True False False False", "True [] sklearn.utils.discovery False"]
+
+
+def test_every_public_name_resolves_and_is_listed():
+    import importlib
+
+    import planetvib.detect as d
+    assert set(d.__all__) == set(d._WHERE)
+    for name in d.__all__:
+        assert getattr(d, name) is getattr(importlib.import_module(f"planetvib.detect.{d._WHERE[name]}"), name)
+    assert "score_files" not in dir(d) and "TrainedModel" in dir(d)
+    with pytest.raises(AttributeError, match="no attribute 'score_files'"):
+        d.score_files
+
+
+def tiny_table(n_runs: int = 4, windows: int = 2) -> pd.DataFrame:
+    """A feature table of ``n_runs`` runs, half of them loud (severe)."""
+    rows = []
+    for r in range(n_runs):
+        for w in range(windows):
+            loud = r >= n_runs // 2
+            rows.append({"file": f"run{r}.csv", "window": w, "speed_rad_s": 121.0,
+                         "severity": "severe" if loud else "none",
+                         "a1.rms": (2.0 if loud else 1.0) + 0.05 * (w - r % 2),
+                         "a1.kurtosis": 3.0 + 0.05 * w})
+    return pd.DataFrame(rows)
+
+
+@pytest.fixture(scope="module")
+def saved_model(tmp_path_factory):
+    """A logistic regression on two features of one channel, saved with an extraction of 1 s windows."""
+    from planetvib.detect import train
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tm = train(tiny_table(), model="logreg")
+    tm.card["extraction"] = {"window_revs": 4.0, "sidebands": 3, "window_s": 1.0}
+    path = tmp_path_factory.mktemp("model") / "m.skops"
+    tm.save(path)
+    return path
+
+
+def test_a_model_loads_in_a_new_process_and_a_type_off_the_allow_list_is_still_refused(saved_model, tmp_path):
+    """skops' defaults in a planetvib process trust no estimator; planetvib's list is what loads a file."""
+    import skops.io as sio
+    from sklearn.cluster import KMeans
+
+    from planetvib.detect._files import card_path
+    bad = tmp_path / "kmeans.skops"
+    sio.dump({"format": "planetvib.detect.model", "classifier": KMeans(n_clusters=2)}, bad)
+    card_path(bad).write_text(card_path(saved_model).read_text(encoding="utf-8"), encoding="utf-8")
+    out = in_new_process(
+        "from planetvib.detect import TrainedModel\n"
+        "from planetvib.errors import ModelError\n"
+        f"print(TrainedModel.from_file({str(saved_model)!r}).classes)\n"
+        "try:\n"
+        f"    TrainedModel.from_file({str(bad)!r})\n"
+        "except ModelError as e:\n"
+        "    print(e)")
+    first, second = out.splitlines()
+    assert first == "['none', 'severe']"
+    assert "refused, it contains types that planetvib does not trust: sklearn.cluster._kmeans.KMeans" in second
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory):
+    """Two CSV recordings of one channel ``a1`` (3 s at 2560 Hz): a quiet one and a loud one."""
+    d = tmp_path_factory.mktemp("rec")
+    rng = np.random.default_rng(0)
+    out = []
+    for name, gain in (("quiet.csv", 1.0), ("loud.csv", 2.0)):
+        path = d / name
+        pd.DataFrame({"a1": gain * rng.standard_normal(3 * int(RATE))}).to_csv(path, index=False)
+        out.append(path)
+    return out
+
+
+def test_score_files_takes_paths_and_gives_what_score_table_gives_of_their_features(saved_model, recordings):
+    from planetvib.detect import TrainedModel
+    tm = TrainedModel.from_file(saved_model)
+    ro = {"sample_rate": RATE, "speed_rad_s": 121.0}
+    got = tm.score_files(recordings, read_options=ro)
+    df, rep = tm.feature_table(recordings, read_options=ro)
+    assert rep.n_ok == 2 and {"a1.rms", "a1.kurtosis"} <= set(df.columns)
+    assert got == tm.score_table(df, read_options=ro)
+    assert [r["file"] for r in got] == [str(p) for p in recordings]
+    assert [r["class"] for r in got] == ["none", "severe"]
+
+
+def test_score_files_refuses_a_table_naming_score_table(saved_model):
+    from planetvib.detect import TrainedModel
+    tm = TrainedModel.from_file(saved_model)
+    with pytest.raises(ConfigError, match=r"score_table") as exc:
+        tm.score_files(tiny_table())
+    assert exc.value.field == "paths"
+    with pytest.raises(ConfigError, match="recordings are scored by their paths with score_files"):
+        tm.score_table([str(p) for p in ["a.csv"]])
+
+
+def test_score_files_of_unreadable_files_says_why(saved_model, tmp_path, recordings):
+    from planetvib.detect import TrainedModel
+    tm = TrainedModel.from_file(saved_model)
+    junk = tmp_path / "junk.csv"
+    junk.write_text("not,a\nrecording\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"every file was skipped; .*junk\.csv") as exc:
+        tm.score_files([junk], read_options={"sample_rate": RATE})
+    assert exc.value.field == "paths"
+    with pytest.warns(UserWarning, match=r"skipped .*junk\.csv"):
+        got = tm.score_files([junk, recordings[0]], read_options={"sample_rate": RATE})
+    assert [r["file"] for r in got] == [str(recordings[0])]
+
+
+def test_the_cli_prints_what_score_files_gives_in_its_flags(saved_model, recordings, capsys):
+    from planetvib.cli._score import _in_flags
+    from planetvib.cli.main import main
+    from planetvib.detect import TrainedModel
+    code = main(["score", *map(str, recordings), "--model", str(saved_model), "--sample-rate", str(RATE),
+                 "--speed", "121", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    lib = TrainedModel.from_file(saved_model).score_files(recordings,
+                                                          read_options={"sample_rate": RATE, "speed_rad_s": 121.0})
+    assert json.loads(out) == json.loads(json.dumps(_in_flags(lib), default=str))
+    # the library's "no kinematic labels (mesh_hz, carrier_hz, speed_rad_s)" reads as the flags that give them
+    assert "(mesh_hz, carrier_hz, speed_rad_s)" in json.dumps(lib)
+    assert "(mesh_hz" not in out and "(--mesh-hz, --carrier-hz, --speed)" in out
+
+
+def test_the_cli_names_its_flags_in_every_reason(capsys):
+    """A reason of the library names API fields (sample_rate, speed_rad_s); score prints its flags, in the
+    table, the JSON and the CSV, and leaves feature names (input.speed_rad_s) as they are."""
+    from planetvib.cli._score import _in_flags
+    from planetvib.detect import scores_frame
+    why = ("the mesh line is not where the model's kinematics put it (check sample_rate), or a speed of "
+           "486.9 rad/s would put it there (check speed_rad_s)")
+    res = [{"file": "a.mcap", "class": "none", "probabilities": {"none": 1.0}, "eccentricity_um": None,
+            "n_windows": 2, "speed_rad_s": 250.0, "in_domain": False, "domain_reason": why,
+            "domain": {"speed": {"check": "speed 250 rad/s within the trained range", "speed_column":
+                                 "input.speed_rad_s"},
+                       "kinematics": {"mesh_line": {"check": why}}, "notes": ["mesh line not checked: give "
+                                                                              "sample_rate="]},
+            "windows": []}]
+    out = _in_flags(res)[0]
+    flagged = "(check --sample-rate), or a speed of 486.9 rad/s would put it there (check --speed)"
+    assert out["domain_reason"].endswith(flagged)
+    assert out["domain"]["kinematics"]["mesh_line"]["check"].endswith(flagged)
+    assert out["domain"]["notes"] == ["mesh line not checked: give --sample-rate"]
+    assert out["domain"]["speed"]["speed_column"] == "input.speed_rad_s"
+    assert res[0]["domain_reason"] == why                                    # the library's result unchanged
+    assert scores_frame([out])["domain_reason"].iloc[0].endswith(flagged)   # what --csv prints
