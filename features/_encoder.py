@@ -161,6 +161,17 @@ def encoder_feature_names(
         followed by its lines' twins ``enc.<name>.ias.<line>.w1``
         (dimensionless: the line over the input speed); the TE lines, angles,
         have none.
+
+    Examples
+    --------
+    >>> from planetvib.features import encoder_feature_names
+    >>> names = encoder_feature_names(encoders=["ring1", "sun"], n_planet_sets=1, input_name="ring1",
+    ...                               output_name="sun")
+    >>> names[:7]
+    ['enc.ring1.ias.rms', 'enc.ring1.ias.p2p', 'enc.ring1.ias.c1', 'enc.ring1.ias.p', 'enc.ring1.ias.p-1c',
+     'enc.ring1.ias.p+1c', 'enc.ring1.ias.mesh1']
+    >>> names[-2:], len(names)
+    (['te.ring1-sun.p+1c', 'te.ring1-sun.mesh1'], 21)
     """
     names = [str(e) for e in encoders]
     if len(set(names)) != len(names):
@@ -250,6 +261,24 @@ def ias(track: EncoderTrack) -> tuple[np.ndarray, np.ndarray]:
     ------
     ConfigError
         If the track has fewer than 2 edges, or two edges on one clock tick.
+
+    Examples
+    --------
+    A 256-line encoder on a member turning at 10 rev/s (62.83 rad/s) with an
+    angle fluctuation ``0.01 sin(2 pi 2.5 t)`` rad, whose speed swings by
+    ``0.01 2 pi 2.5 = 0.157`` rad/s either way:
+
+    >>> import numpy as np
+    >>> from planetvib.encoders import EncoderTrack
+    >>> from planetvib.features import ias
+    >>> t = np.linspace(0.0, 1.0, 100001)
+    >>> theta = 2 * np.pi * 10.0 * t + 0.01 * np.sin(2 * np.pi * 2.5 * t)
+    >>> edges = np.interp(np.arange(2560) * (2 * np.pi / 256), theta, t)  # when each mark passes
+    >>> angle, speed = ias(EncoderTrack(member="ring1", lines_per_rev=256, times=edges))
+    >>> angle.size, round(float(angle[1] - angle[0]), 5)  # 2 pi / 256 apart
+    (2559, 0.02454)
+    >>> round(float(speed.mean()), 2), round(float(speed.max() - speed.min()), 3)
+    (62.83, 0.314)
     """
     if not isinstance(track, EncoderTrack):
         raise ConfigError("track", type(track).__name__, "a planetvib.encoders.EncoderTrack")
@@ -439,6 +468,30 @@ def transmission_error(
     ConfigError
         If a track is not an EncoderTrack with >= 4 edges, a ratio is not
         > 0 (edge counts carry no direction), or the tracks do not overlap.
+
+    Examples
+    --------
+    An input encoder turning at 10 rev/s and an output encoder on the
+    carrier at a quarter of its speed, the output lagging and leading by
+    100 µrad at carrier order 20:
+
+    >>> import numpy as np
+    >>> from planetvib.encoders import EncoderTrack
+    >>> from planetvib.features import line_amplitude, transmission_error
+    >>> t = np.linspace(0.0, 1.0, 100001)
+    >>> theta_in = 2 * np.pi * 10.0 * t
+    >>> phi = 0.25 * theta_in  # carrier angle
+    >>> theta_out = phi + 1e-4 * np.sin(20 * phi)
+    >>> def marks(theta, lines=256):  # the times at which the marks of an encoder on angle theta pass
+    ...     return np.interp(np.arange(int(theta[-1] * lines / (2 * np.pi))) * (2 * np.pi / lines), theta, t)
+    >>> tin = EncoderTrack(member="ring1", lines_per_rev=256, times=marks(theta_in))
+    >>> tout = EncoderTrack(member="carrier", lines_per_rev=256, times=marks(theta_out))
+    >>> angle, te = transmission_error(tin, tout, ratio=0.25, carrier_per_input=0.25)
+    >>> round(float(angle[1] - angle[0]), 5)  # 256 samples per carrier revolution
+    0.02454
+    >>> amp = line_amplitude(te, sample_rate=256, frequencies=[20.0])  # carrier order 20, rad
+    >>> round(float(amp[0]) * 1e6, 1)
+    100.0
     """
     sig = _te_signal(input_track, output_track, ratio=ratio, carrier_per_input=carrier_per_input,
                      samples_per_rev=samples_per_rev, stacklevel=3)
@@ -615,6 +668,17 @@ class EncoderFeatures:
         Why some values of the computed families are NaN: windows the
         encoders do not cover or with a missed edge, lines the windows
         cannot resolve or the encoders do not sample.
+
+    Examples
+    --------
+    What :func:`encoder_features` returns for a recording without encoders:
+    no columns, and both families skipped with the reason:
+
+    >>> from planetvib.features import Kinematics, encoder_features
+    >>> feats = encoder_features([], kinematics=Kinematics(mesh_hz=50.0, carrier_hz=2.5), windows=[[0.0, 0.8]],
+    ...                          member_hz={})
+    >>> feats.columns, feats.computed, feats.skipped["te"]
+    ({}, (), 'the recording has no encoders')
     """
 
     columns: dict[str, np.ndarray]
@@ -735,6 +799,33 @@ def encoder_features(
         If an argument is invalid: a member missing from ``member_hz``,
         duplicate encoder names, an unknown ``input_name``/``output_name``,
         windows not of shape (n, 2) or ending before they start.
+
+    Examples
+    --------
+    A 256-line input encoder (10 rev/s, an angle fluctuation of 0.01 rad at
+    carrier order 1) and one on the carrier (2.5 rev/s, a transmission
+    error of 100 µrad at the mesh order 20), over one window of two carrier
+    revolutions.  The input's IAS line ``c1`` reads ``0.01 2 pi 2.5`` rad/s,
+    the TE's ``mesh1`` 100 µrad:
+
+    >>> import numpy as np
+    >>> from planetvib.encoders import EncoderTrack
+    >>> from planetvib.features import Kinematics, encoder_features
+    >>> t = np.linspace(0.0, 1.0, 100001)
+    >>> phi = 2 * np.pi * 2.5 * t  # carrier angle
+    >>> theta_in = 4 * phi + 0.01 * np.sin(phi)
+    >>> theta_out = theta_in / 4 + 1e-4 * np.sin(20 * phi)
+    >>> def marks(theta, lines=256):  # the times at which the marks of an encoder on angle theta pass
+    ...     return np.interp(np.arange(int(theta[-1] * lines / (2 * np.pi))) * (2 * np.pi / lines), theta, t)
+    >>> tracks = [EncoderTrack(member="ring1", lines_per_rev=256, times=marks(theta_in)),
+    ...           EncoderTrack(member="carrier", lines_per_rev=256, times=marks(theta_out))]
+    >>> kin = Kinematics(mesh_hz=50.0, carrier_hz=2.5, planet_hz=(7.5,))
+    >>> feats = encoder_features(tracks, kinematics=kin, windows=[[0.05, 0.85]],
+    ...                          member_hz={"ring1": 10.0, "carrier": 2.5}, input_name="ring1", output_name="carrier")
+    >>> feats.computed, feats.skipped
+    (('ias', 'te'), {})
+    >>> round(float(feats.columns["enc.ring1.ias.c1"][0]), 4), round(float(feats.columns["te.ring1-carrier.mesh1"][0]))
+    (0.1571, 100)
     """
     if not isinstance(kinematics, Kinematics):
         raise ConfigError("kinematics", type(kinematics).__name__, "a planetvib.features.Kinematics")

@@ -203,6 +203,16 @@ def feature_names(
         lines' speed-normalised twins ``{line}.w2``, in the lines' order.
         The shaft-encoder columns follow in a table that has them
         (:func:`planetvib.features.encoder_feature_names`).
+
+    Examples
+    --------
+    >>> from planetvib.features import feature_names
+    >>> feature_names(channels=["acc"], families=["time"])[:4]
+    ['input.speed_rad_s', 'acc.mean', 'acc.rms', 'acc.std']
+    >>> feature_names(channels=["acc"], n_planet_sets=1, sidebands=1, harmonics=1, families=["mesh"])[:6]
+    ['input.speed_rad_s', 'acc.mesh1', 'acc.mesh1.sb-1c', 'acc.mesh1.sb+1c', 'acc.mesh1.sb-1p', 'acc.mesh1.sb+1p']
+    >>> len(feature_names(channels=["acc"], n_planet_sets=1))  # every family, the defaults
+    141
     """
     fams = set(families)
     unknown = fams - set(FAMILIES)
@@ -752,6 +762,35 @@ def extract_features(
         (NaN; ``df.attrs["families"]["nan"]`` gives each one's reason), and
         when the mesh order is not an integer (the TSA over the carrier
         revolution smears it).
+
+    Examples
+    --------
+    Two seconds of a synthetic channel: a mesh line of 0.2 at carrier order
+    40, its first carrier sideband (order 41) of 0.05 and a planet sideband
+    (order 40 + 3.5) of 0.03.  With the kinematics given, the windows are 4
+    carrier revolutions (0.8 s: two windows), and each line reads its
+    amplitude:
+
+    >>> import numpy as np
+    >>> from planetvib.data import Recording
+    >>> from planetvib.features import Kinematics, extract_features
+    >>> fs = 5120.0
+    >>> t = np.arange(int(2 * fs)) / fs
+    >>> x = (0.2 * np.cos(2 * np.pi * 200.0 * t) + 0.05 * np.cos(2 * np.pi * 205.0 * t)
+    ...      + 0.03 * np.cos(2 * np.pi * 217.5 * t))
+    >>> rec = Recording(path="run.csv", sample_rate=fs, channels=["acc"], units=["m/s^2"], samples=x[:, None])
+    >>> kin = Kinematics(mesh_hz=200.0, carrier_hz=5.0, planet_hz=(17.5,), input_hz=20.0)
+    >>> df = extract_features(rec, kinematics=kin)
+    >>> print(df[["window", "t_start_s", "acc.mesh1", "acc.mesh1.sb+1c", "acc.mesh1.sb+1p"]].round(3).to_string())
+       window  t_start_s  acc.mesh1  acc.mesh1.sb+1c  acc.mesh1.sb+1p
+    0       0        0.0        0.2             0.05             0.03
+    1       1        0.8        0.2             0.05             0.03
+    >>> round(float(df["input.speed_rad_s"][0]), 2), df.attrs["speed"]["sources"]
+    (125.66, {'nominal': 2})
+    >>> df.attrs["order_tracking"], df.attrs["windows"]["kind"], df.attrs["families"]["computed"]
+    ('nominal', 'revolutions', ['time', 'bands', 'spectral', 'envelope', 'mesh', 'tsa'])
+    >>> df.attrs["families"]["skipped"]["te"]
+    'the recording has no shaft encoders'
     """
     return _extract(recording, kinematics=kinematics, window_revs=window_revs, window_s=window_s,
                     sidebands=sidebands, channels=channels, harmonics=harmonics, bands_hz=bands_hz,

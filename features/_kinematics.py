@@ -83,6 +83,33 @@ class Kinematics:
     ConfigError
         If a frequency is not finite and > 0, or ``planet_sets`` does not
         match ``planet_hz``.
+
+    Examples
+    --------
+    A user's values, and the carrier orders the features work in:
+
+    >>> from planetvib.features import Kinematics
+    >>> kin = Kinematics(mesh_hz=900.0, carrier_hz=9.0, planet_hz=(36.0,), input_hz=18.0)
+    >>> kin.mesh_order, kin.planet_orders, kin.carrier_per_input
+    (100.0, (4.0,), 0.5)
+
+    A simulated run's labels (the input frequency from ``speed_rad_s``), and
+    a preset at an input speed:
+
+    >>> labels = {"mesh_hz": 900.0, "carrier_hz": 9.0, "planet_long_hz": 36.0, "speed_rad_s": 113.1}
+    >>> kin = Kinematics.from_labels(labels)
+    >>> kin.planet_sets, round(kin.input_hz, 3), kin.source
+    (('long',), 18.0, 'labels')
+    >>> kin = Kinematics.from_preset("paper_compound", speed_rad_s=121.0)
+    >>> round(kin.mesh_hz, 2), round(kin.carrier_hz, 3), kin.planet_sets, round(kin.mesh_order, 3)
+    (898.69, 8.559, ('long', 'short'), 105.0)
+
+    A value out of range names the field:
+
+    >>> Kinematics(mesh_hz=-1.0, carrier_hz=9.0)
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: mesh_hz: got -1.0, expected a finite frequency > 0 in Hz
     """
 
     mesh_hz: float

@@ -114,6 +114,24 @@ def spectrum(x, *, sample_rate: float, window: str = "hann") -> tuple[np.ndarray
     amplitude : ndarray, shape (..., n // 2 + 1)
         ``2 |rfft(x w)| / sum(w)`` (the DC and Nyquist bins not doubled), in
         the channel's unit: ``A`` for ``A cos(2 pi f t)`` with f on a bin.
+
+    Examples
+    --------
+    A tone of amplitude 2 at 50 Hz, on a bin of a 1 s window, reads 2 at
+    50 Hz; half a bin off, the Hann window's scalloping loss shows
+    (:func:`line_amplitude` has none):
+
+    >>> import numpy as np
+    >>> from planetvib.features import spectrum
+    >>> fs = 1000.0
+    >>> t = np.arange(1000) / fs
+    >>> freqs, amp = spectrum(2.0 * np.cos(2 * np.pi * 50.0 * t), sample_rate=fs)
+    >>> k = int(np.argmax(amp))
+    >>> float(freqs[k]), round(float(amp[k]), 3)
+    (50.0, 2.0)
+    >>> _, amp = spectrum(2.0 * np.cos(2 * np.pi * 50.5 * t), sample_rate=fs)
+    >>> round(float(amp.max()), 3)
+    1.698
     """
     fs = _check_rate(sample_rate)
     a = _as_batch(x)
@@ -145,6 +163,20 @@ def order_spectrum(x, *, samples_per_rev: int, window: str = "hann") -> tuple[np
         ``samples_per_rev / n`` = 1 / revolutions in the window.
     amplitude : ndarray, shape (..., n // 2 + 1)
         As :func:`spectrum`, in the channel's unit.
+
+    Examples
+    --------
+    Eight carrier revolutions of 64 samples each, with a line of amplitude
+    0.5 at carrier order 5: the axis is in orders, 1/8 order apart:
+
+    >>> import numpy as np
+    >>> from planetvib.features import order_spectrum
+    >>> spr = 64
+    >>> phi = 2 * np.pi * np.arange(8 * spr) / spr  # carrier angle, rad
+    >>> orders, amp = order_spectrum(0.5 * np.sin(5 * phi), samples_per_rev=spr)
+    >>> k = int(np.argmax(amp))
+    >>> float(orders[k]), round(float(amp[k]), 3), float(orders[1])
+    (5.0, 0.5, 0.125)
     """
     return spectrum(x, sample_rate=float(samples_per_rev), window=window)
 
@@ -170,6 +202,19 @@ def power_spectrum(x, *, sample_rate: float, window: str = "hann") -> tuple[np.n
         (Parseval), ``mean(x^2)`` for a rectangular window; a tone of
         amplitude A contributes ``A^2 / 2`` in total over its bins.  Divide by
         the bin width ``sample_rate / n`` for a density (U^2/Hz).
+
+    Examples
+    --------
+    A tone of amplitude 2 holds ``A^2 / 2 = 2`` of power, all within two
+    bins of 50 Hz (the Hann window spreads it over three):
+
+    >>> import numpy as np
+    >>> from planetvib.features import power_spectrum
+    >>> fs = 1000.0
+    >>> t = np.arange(1000) / fs
+    >>> freqs, p = power_spectrum(2.0 * np.cos(2 * np.pi * 50.0 * t), sample_rate=fs)
+    >>> round(float(p.sum()), 3), round(float(p[(freqs >= 48) & (freqs <= 52)].sum()), 3)
+    (2.0, 2.0)
     """
     fs = _check_rate(sample_rate)
     a = _as_batch(x)
@@ -498,6 +543,20 @@ def line_amplitude(
     -----
     UserWarning
         If lines were merged or cannot be resolved (NaN).
+
+    Examples
+    --------
+    Two tones, one between bins: their amplitudes and the phase of the first
+    come out exactly, with no scalloping loss:
+
+    >>> import numpy as np
+    >>> from planetvib.features import line_amplitude
+    >>> fs = 1000.0
+    >>> t = np.arange(1000) / fs
+    >>> x = 1.5 * np.cos(2 * np.pi * 52.3 * t + 0.4) + 0.3 * np.cos(2 * np.pi * 120.0 * t)
+    >>> amp, phase = line_amplitude(x, sample_rate=fs, frequencies=[52.3, 120.0], return_phase=True)
+    >>> np.round(amp, 3).tolist(), round(float(phase[0]), 3)
+    ([1.5, 0.3], 0.4)
     """
     fs = _check_rate(sample_rate)
     a = _as_batch(x, min_len=4)
@@ -545,6 +604,20 @@ def band_powers(x, *, sample_rate: float, bands_hz, window: str = "hann") -> np.
         U^2: the sum of :func:`power_spectrum` over the band's bins.  A band
         that starts at or above the Nyquist frequency is NaN; one that
         straddles it holds what lies below.
+
+    Examples
+    --------
+    Tones of amplitude 1 at 50 Hz and 2 at 200 Hz put ``A^2 / 2`` into the
+    band that holds each:
+
+    >>> import numpy as np
+    >>> from planetvib.features import band_powers
+    >>> fs = 1000.0
+    >>> t = np.arange(1000) / fs
+    >>> x = np.cos(2 * np.pi * 50 * t) + 2 * np.cos(2 * np.pi * 200 * t)
+    >>> p = band_powers(x, sample_rate=fs, bands_hz=[(0, 100), (100, 300), (300, 500)])
+    >>> np.round(p, 3).tolist()
+    [0.5, 2.0, 0.0]
     """
     freqs, p = power_spectrum(x, sample_rate=sample_rate, window=window)
     fs = _check_rate(sample_rate)
@@ -579,6 +652,20 @@ def spectral_shape(x, *, sample_rate: float, window: str = "hann") -> tuple[np.n
         features", sec. 6.1); NaN for a row with no power.
     spread : ndarray, shape (...)
         ``sqrt(sum (f - centroid)^2 P / sum P)``, Hz.
+
+    Examples
+    --------
+    Two equal tones at 100 and 300 Hz: the power's centroid lies midway, its
+    spread is half their distance:
+
+    >>> import numpy as np
+    >>> from planetvib.features import spectral_shape
+    >>> fs = 1000.0
+    >>> t = np.arange(1000) / fs
+    >>> centroid, spread = spectral_shape(np.cos(2 * np.pi * 100 * t) + np.cos(2 * np.pi * 300 * t),
+    ...                                   sample_rate=fs)
+    >>> round(float(centroid), 1), round(float(spread), 1)
+    (200.0, 100.0)
     """
     freqs, p = power_spectrum(x, sample_rate=sample_rate, window=window)
     total = p.sum(axis=-1)
@@ -615,6 +702,22 @@ def spectral_kurtosis(x, *, sample_rate: float, nperseg: int = 256) -> tuple[np.
         where the Hann window leaks each frame's mean.
     sk : ndarray, shape (..., nperseg // 2 - 2)
         Dimensionless; NaN where a frequency holds no power.
+
+    Examples
+    --------
+    Gaussian noise has a spectral kurtosis near 0; the same noise with an
+    impulse every 2048 samples (every eighth frame) has a large one:
+
+    >>> import numpy as np
+    >>> from planetvib.features import spectral_kurtosis
+    >>> noise = np.random.default_rng(0).standard_normal(8192)
+    >>> freqs, sk = spectral_kurtosis(noise, sample_rate=8192.0)
+    >>> freqs.size, float(freqs[0]), round(float(sk.mean()), 1)
+    (126, 64.0, -0.1)
+    >>> impulsive = noise.copy()
+    >>> impulsive[128::2048] += 40.0
+    >>> round(float(spectral_kurtosis(impulsive, sample_rate=8192.0)[1].mean()), 1)
+    2.8
     """
     fs = _check_rate(sample_rate)
     nperseg = int(nperseg)
@@ -651,6 +754,19 @@ def envelope(x) -> np.ndarray:
     ndarray, shape (..., n)
         ``|hilbert(x - mean(x))|``, U (``scipy.signal.hilbert``, FFT-based
         over the batch axis).
+
+    Examples
+    --------
+    A 100 Hz carrier amplitude-modulated 50 % at 5 Hz: the envelope swings
+    between 0.5 and 1.5:
+
+    >>> import numpy as np
+    >>> from planetvib.features import envelope
+    >>> t = np.arange(1000) / 1000.0
+    >>> x = (1 + 0.5 * np.cos(2 * np.pi * 5 * t)) * np.cos(2 * np.pi * 100 * t)
+    >>> env = envelope(x)
+    >>> round(float(env.min()), 3), round(float(env.max()), 3)
+    (0.5, 1.5)
     """
     a = _as_batch(x)
     return np.abs(scipy.signal.hilbert(a - a.mean(axis=-1, keepdims=True), axis=-1))

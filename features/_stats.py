@@ -57,6 +57,22 @@ def time_features(x) -> dict[str, np.ndarray]:
     ------
     ConfigError
         If a window has fewer than 2 samples.
+
+    Examples
+    --------
+    A sine of amplitude 2 over whole periods: RMS ``2 / sqrt(2)``, crest
+    factor ``sqrt(2)``, kurtosis 1.5; a batch of windows gives one value
+    per window:
+
+    >>> import numpy as np
+    >>> from planetvib.features import time_features
+    >>> t = np.arange(1000) / 1000.0
+    >>> f = time_features(2.0 * np.sin(2 * np.pi * 5 * t))
+    >>> {k: round(float(f[k]), 3) for k in ("rms", "peak", "p2p", "kurtosis", "crest", "shape")}
+    {'rms': 1.414, 'peak': 2.0, 'p2p': 4.0, 'kurtosis': 1.5, 'crest': 1.414, 'shape': 1.111}
+    >>> batch = np.stack([np.sin(2 * np.pi * 5 * t), 3 * np.sin(2 * np.pi * 5 * t)])
+    >>> np.round(time_features(batch)["rms"], 3).tolist()
+    [0.707, 2.121]
     """
     a = np.asarray(x)
     if a.dtype != np.float32:

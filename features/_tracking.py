@@ -170,6 +170,23 @@ class OrderTracked:
         it the signal is not to be trusted (the module docstring says why).
         0.9 of the original Nyquist frequency, lower after the low-pass that
         a small ``samples_per_rev`` forces.
+
+    Examples
+    --------
+    Two seconds at 2048 Hz of a carrier turning at a steady 5 Hz (the
+    nominal speed: no tachometer), resampled at 432 samples per revolution
+    (the smallest 5-smooth count not slower than 2048 Hz):
+
+    >>> import numpy as np
+    >>> from planetvib.features import Kinematics, order_track
+    >>> fs = 2048.0
+    >>> t = np.arange(4096) / fs
+    >>> ot = order_track(np.cos(2 * np.pi * 100.0 * t), sample_rate=fs,
+    ...                  kinematics=Kinematics(mesh_hz=100.0, carrier_hz=5.0))
+    >>> ot.source, ot.samples_per_rev, ot.n_revs, ot.signal.shape
+    ('nominal', 432, 9, (1, 3888))
+    >>> ot.rev_times_s[:3].tolist(), ot.passband_hz, round(ot.passband_order, 2)
+    ([0.0, 0.2, 0.4], 921.6, 184.32)
     """
 
     signal: np.ndarray
@@ -224,6 +241,20 @@ def window_signal(x, *, sample_rate: float, length: float, hop: float | None = N
     ------
     ConfigError
         If the window is not a whole number of samples, or longer than ``x``.
+
+    Examples
+    --------
+    Windows of 2 s of a signal sampled at 2 Hz, side by side, then
+    overlapping by half:
+
+    >>> import numpy as np
+    >>> from planetvib.features import window_signal
+    >>> windows, starts = window_signal(np.arange(10.0), sample_rate=2.0, length=2.0)
+    >>> windows.tolist(), starts.tolist()
+    ([[0.0, 1.0, 2.0, 3.0], [4.0, 5.0, 6.0, 7.0]], [0.0, 2.0])
+    >>> windows, starts = window_signal(np.arange(10.0), sample_rate=2.0, length=2.0, hop=1.0)
+    >>> windows.shape, starts.tolist()
+    ((4, 4), [0.0, 1.0, 2.0, 3.0])
     """
     a = np.asarray(x, dtype=np.float64)
     fs = float(sample_rate)
@@ -359,6 +390,30 @@ def order_track(
         pulses, fewer than 3), and the nominal speed is used instead; if the
         tachometer's mean speed differs from ``input_hz`` by more than 10 %;
         if ``samples_per_rev`` forces a low-pass filter.
+
+    Examples
+    --------
+    A carrier that speeds up from 4 to 6 Hz in 2 s, a line at carrier
+    order 12, and a tachometer pulse per revolution of the input member
+    (3 per carrier revolution).  In time the sweep smears the line; order
+    tracking puts it back on order 12 with its amplitude:
+
+    >>> import numpy as np
+    >>> from planetvib.features import Kinematics, order_spectrum, order_track, spectrum
+    >>> fs = 4096.0
+    >>> t = np.arange(int(2 * fs)) / fs
+    >>> phi = 2 * np.pi * (4.0 * t + 0.5 * t ** 2)  # carrier angle, rad
+    >>> x = np.cos(12 * phi)
+    >>> tacho = (np.sin(3 * phi) > 0).astype(float)  # input angle 3 phi
+    >>> round(float(spectrum(x, sample_rate=fs)[1].max()), 3)
+    0.289
+    >>> kin = Kinematics(mesh_hz=60.0, carrier_hz=5.0, input_hz=15.0)
+    >>> ot = order_track(x, sample_rate=fs, kinematics=kin, tacho=tacho, tacho_rate=fs)
+    >>> ot.source, ot.samples_per_rev, ot.n_revs
+    ('tacho', 1024, 9)
+    >>> orders, amp = order_spectrum(ot.signal[0], samples_per_rev=ot.samples_per_rev)
+    >>> float(orders[np.argmax(amp)]), round(float(amp.max()), 3)
+    (12.0, 1.0)
     """
     plan, x = _plan_angle(samples, sample_rate=sample_rate, kinematics=kinematics, tacho=tacho,
                           tacho_rate=tacho_rate, samples_per_rev=samples_per_rev,

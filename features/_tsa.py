@@ -80,6 +80,21 @@ def tsa(x, *, samples_per_rev: int) -> np.ndarray:
     ------
     ConfigError
         If ``x`` holds less than one revolution.
+
+    Examples
+    --------
+    A line at carrier order 5 in unit noise, over 16 revolutions of 128
+    samples: the average keeps the line and divides the noise's standard
+    deviation by ``sqrt(16) = 4``:
+
+    >>> import numpy as np
+    >>> from planetvib.features import tsa
+    >>> spr = 128
+    >>> phi = 2 * np.pi * np.arange(16 * spr) / spr  # carrier angle, rad
+    >>> x = np.cos(5 * phi) + np.random.default_rng(0).standard_normal(phi.size)
+    >>> avg = tsa(x, samples_per_rev=spr)
+    >>> avg.shape, round(float(np.std(avg - np.cos(5 * phi[:spr]))), 2)
+    ((128,), 0.24)
     """
     a = np.asarray(x, dtype=np.float64)
     spr = int(samples_per_rev)
@@ -105,6 +120,17 @@ class TsaSignals:
         Peak amplitude of each mesh harmonic in the TSA, U.
     shaft_orders : ndarray of int, shape (S,)
         The carrier orders taken as the shaft frequency and its harmonics.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from planetvib.features import tsa_signals
+    >>> theta = 2 * np.pi * np.arange(256) / 256
+    >>> s = tsa_signals(np.cos(20 * theta) + 0.1 * np.cos(7 * theta), mesh_order=20, max_order=60)
+    >>> s.mesh_orders.tolist(), np.round(s.mesh_amplitudes, 3).tolist(), s.shaft_orders.tolist()
+    ([20, 40, 60], [1.0, 0.0, 0.0], [1, 2, 3])
+    >>> round(float(np.abs(s.difference).max()), 3)  # order 7: neither mesh nor shaft
+    0.1
     """
 
     tsa: np.ndarray
@@ -239,6 +265,23 @@ def tsa_signals(tsa_signal, *, mesh_order: float, max_order: float | None = None
     ConfigError
         If not even the first mesh harmonic lies below ``max_order``, or
         ``shaft_orders`` is not a whole number >= 0.
+
+    Examples
+    --------
+    A TSA with the mesh line (order 20), a first-order sideband (21) and a
+    line at order 7: the regular signal holds the mesh line and its
+    sideband, the difference signal the order-7 line alone, the residual
+    both the sideband and the order-7 line:
+
+    >>> import numpy as np
+    >>> from planetvib.features import tsa_signals
+    >>> theta = 2 * np.pi * np.arange(256) / 256  # one carrier revolution
+    >>> x = np.cos(20 * theta) + 0.2 * np.cos(21 * theta) + 0.1 * np.cos(7 * theta)
+    >>> s = tsa_signals(x, mesh_order=20)
+    >>> s.mesh_orders.tolist()[:3], round(float(s.mesh_amplitudes[0]), 3)
+    ([20, 40, 60], 1.0)
+    >>> round(float(np.abs(s.difference).max()), 3), round(float(np.abs(s.residual).max()), 3)
+    (0.1, 0.3)
     """
     a = np.asarray(tsa_signal, dtype=np.float64)
     n = a.shape[-1]
@@ -362,6 +405,25 @@ def condition_indicators(
         Keys ``fm0, fm4, m6a, m8a, na4, er``, dimensionless.  A zero-variance
         difference (residual) signal gives NaN for FM4, M6A, M8A (NA4); FM0
         is NaN when the mesh harmonics are all zero.
+
+    Examples
+    --------
+    The TSA of a healthy mesh (its line and a little noise) and the same
+    with a local defect, a short bump on four samples: FM4, the difference
+    signal's kurtosis, is near 3 for the first and far above it for the
+    second:
+
+    >>> import numpy as np
+    >>> from planetvib.features import condition_indicators
+    >>> theta = 2 * np.pi * np.arange(256) / 256
+    >>> healthy = np.cos(20 * theta) + 0.01 * np.random.default_rng(0).standard_normal(256)
+    >>> faulty = healthy.copy()
+    >>> faulty[100:104] += 0.5
+    >>> ci = condition_indicators(np.stack([healthy, faulty]), mesh_order=20)
+    >>> sorted(ci)
+    ['er', 'fm0', 'fm4', 'm6a', 'm8a', 'na4']
+    >>> np.round(ci["fm4"], 1).tolist()
+    [2.8, 37.8]
     """
     a = np.asarray(tsa_signal, dtype=np.float64)
     n = a.shape[-1]
