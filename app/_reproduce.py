@@ -50,6 +50,31 @@ def _one(task):
 
 @dataclass
 class ReproduceResult:
+    """What :func:`reproduce` wrote and found.
+
+    Attributes
+    ----------
+    folder : Path
+        The report's folder (``report.md``, ``statistics.csv``, the figures).
+    rows : list of dict
+        One row per run and channel: ``speed_rad_s``, ``eccentricity_um``,
+        ``channel``, ``rms``, ``ptp`` (the channel's unit) and
+        ``contact_loss_fraction``.
+    findings : list of dict
+        Each of the paper's conclusions tested: ``claim``, ``paper``,
+        ``planetvib`` (the figure) and ``agrees``.
+    wall_s : float
+        Wall time of the study, s.
+
+    Examples
+    --------
+    >>> r = ReproduceResult(folder=Path("paper"), rows=[], findings=[
+    ...     {"claim": "PTP grows", "paper": "increases", "planetvib": "rho = +1.00", "agrees": True}],
+    ...     wall_s=61.0)
+    >>> sum(f["agrees"] for f in r.findings), len(r.findings)
+    (1, 1)
+    """
+
     folder: Path
     rows: list
     findings: list

@@ -38,8 +38,10 @@ import warnings
 def subsets(angle: int) -> dict[str, tuple[str, ...]]:
     tan, rad = f"ring2.tan{angle}.", f"ring2.rad{angle}."
     enc = ("enc.", "te.")
+    rigid = ("ring2.alpha_z.", "ring2.ax.", "ring2.ay.")
     return {
-        "ring2 alpha_z, ax, ay + encoders": ("ring2.alpha_z.", "ring2.ax.", "ring2.ay.") + enc,
+        f"all: rigid + tan{angle} + rad{angle} + encoders": rigid + (tan, rad) + enc,
+        "ring2 alpha_z, ax, ay + encoders": rigid + enc,
         f"tan{angle} + rad{angle} + encoders": (tan, rad) + enc,
         f"tan{angle} + encoders": (tan,) + enc,
         f"tan{angle} + rad{angle}": (tan, rad),
