@@ -11,14 +11,20 @@ only read bytes and JSON until the last one:
 2. its ``schema.json`` (at most :data:`MAX_SCHEMA_BYTES`) is read as JSON,
    and every type named in it (the ``__module__``.``__class__`` pairs that
    skops would construct) must be in :data:`ALLOWED_TYPES`.  This is
-   stricter than skops' defaults, which trust every scikit-learn estimator:
+   stricter than skops' usual defaults, which trust every scikit-learn estimator:
    planetvib trusts only the types its own pipelines consist of (and no
    ``builtins``/``operator``/``os`` functions at all);
 3. the card beside it must exist, its ``card_version`` must not be newer
    than :data:`CARD_VERSION`, and its checksum must be the file's;
-4. skops' own audit, :func:`skops.io.get_untrusted_types`, must report
-   nothing outside the allow-list either;
-5. only then :func:`skops.io.load`, with ``trusted=`` the explicit list.
+4. skops' own audit must report nothing outside the allow-list either:
+   :func:`skops.io.load`, given ``trusted=`` the explicit list, builds the
+   file's tree of nodes and audits every type in it against that list (and
+   skops' defaults, see :func:`skops_io`) before it constructs anything,
+   which is what :func:`skops.io.get_untrusted_types` reports minus the
+   list; a file it refuses is named with the types that
+   :func:`~skops.io.get_untrusted_types` reports outside the list (the
+   audit is made once, not twice: issue 18);
+5. only then does :func:`skops.io.load` construct the objects.
 
 This is the approach of skops' security documentation ("Secure persistence
 with skops", https://skops.readthedocs.io/en/stable/persistence.html):
@@ -322,6 +328,20 @@ def skops_io():
     return skops.io
 
 
+def _why_not_loaded(sio, path: Path, exc: Exception):
+    """The ModelError of a file that :func:`skops.io.load` refused or could not load: skops' parser
+    refused it (a damaged archive), it holds types outside the allow-list (named), or loading failed."""
+    try:
+        untrusted = set(sio.get_untrusted_types(file=path))
+    except Exception as parse:  # a damaged archive: skops' own parser refused it
+        raise ModelError(f"{path}: not a readable skops model file ({_one_line(parse)})") from None
+    bad = sorted(untrusted - ALLOWED_TYPES)
+    if bad:
+        raise ModelError(f"{path}: refused, it contains types that planetvib does not trust: {_names(bad)}; "
+                         "nothing from it was loaded")
+    raise ModelError(f"{path}: cannot be loaded ({_one_line(exc)})") from None
+
+
 def load_bundle(path) -> tuple[dict, dict]:
     """Read a model file and its card safely (module docstring); return (bundle, card)."""
     sio = skops_io()
@@ -334,17 +354,10 @@ def load_bundle(path) -> tuple[dict, dict]:
         raise ModelError(f"{path}: its card {card_path(path).name} belongs to another model file "
                          "(the checksums differ); save the model again")
     try:
-        untrusted = set(sio.get_untrusted_types(file=path))
-    except Exception as exc:  # a damaged archive: skops' own parser refused it
-        raise ModelError(f"{path}: not a readable skops model file ({_one_line(exc)})") from None
-    bad = sorted(untrusted - ALLOWED_TYPES)
-    if bad:
-        raise ModelError(f"{path}: refused, it contains types that planetvib does not trust: {_names(bad)}; "
-                         "nothing from it was loaded")
-    try:
+        # skops audits the whole tree against the trusted types before it constructs anything: step 4
         bundle = sio.load(path, trusted=sorted(ALLOWED_TYPES))
     except Exception as exc:
-        raise ModelError(f"{path}: cannot be loaded ({_one_line(exc)})") from None
+        _why_not_loaded(sio, path, exc)
     if not isinstance(bundle, dict) or bundle.get("format") != FORMAT:
         raise ModelError(f"{path}: a skops file, but not a planetvib model")
     bad_tree = _bad_tree(bundle)
