@@ -45,11 +45,22 @@ def as_python(argv: list[str], *flags: str) -> list[str]:
     return [sys.executable, *flags] + (argv if argv[0] != sys.executable else argv[1:])
 
 
-def run_cold(argv: list[str]) -> tuple[float, float]:
+def child_env(as_is: bool) -> dict:
+    """The environment of the cold runs: this one, with Python's bytecode cache on (an installed planetvib
+    has its ``.pyc`` files, which pip writes; ``PYTHONDONTWRITEBYTECODE`` would compile planetvib's
+    modules in every run), kept in a folder of its own (``PYTHONPYCACHEPREFIX``, not beside the sources)."""
+    env = dict(os.environ)
+    if not as_is:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tempfile.gettempdir()) / "planetvib-bench-pycache")
+    return env
+
+
+def run_cold(argv: list[str], env: dict) -> tuple[float, float]:
     """One cold run: (wall s, CPU s of the child: user + system)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    done = subprocess.run(argv, capture_output=True, text=True)
+    done = subprocess.run(argv, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
@@ -57,26 +68,33 @@ def run_cold(argv: list[str]) -> tuple[float, float]:
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def warm_times(model: Path, path: Path, runs: int) -> list[float]:
-    """``score_files([path])`` of a model loaded once, after one call that is not counted."""
+def warm_times(model: Path, path: Path, runs: int) -> tuple[list[float], list[float]]:
+    """A model loaded once, after one call that is not counted: the times of ``score_files([path])``
+    (the features and the verdict) and of ``score_table`` of its feature table (the verdict alone)."""
     from planetvib.detect import TrainedModel
+
+    def timed(fn):
+        out = []
+        for _ in range(runs):
+            t = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t)
+        return out
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         tm = TrainedModel.from_file(model)
         tm.score_files([path])
-        out = []
-        for _ in range(runs):
-            t = time.perf_counter()
-            tm.score_files([path])
-            out.append(time.perf_counter() - t)
-    return out
+        files = timed(lambda: tm.score_files([path]))
+        df, _ = tm.feature_table([path])
+        table = timed(lambda: tm.score_table(df, read_options={}))
+    return files, table
 
 
-def import_times(argv: list[str], top: int = 15) -> list[tuple[float, str]]:
+def import_times(argv: list[str], env: dict, top: int = 15) -> list[tuple[float, str]]:
     """The ``top`` largest imports of one cold run (cumulative s, at most three levels deep), from
     ``python -X importtime``."""
-    done = subprocess.run(as_python(argv, "-X", "importtime"), capture_output=True, text=True)
+    done = subprocess.run(as_python(argv, "-X", "importtime"), capture_output=True, text=True, env=env)
     rows = []
     for line in done.stderr.splitlines():
         m = re.match(r"import time:\s+\d+ \|\s+(\d+) \| ( *)(\S+)", line)
@@ -85,14 +103,15 @@ def import_times(argv: list[str], top: int = 15) -> list[tuple[float, str]]:
     return sorted(rows, reverse=True)[:top]
 
 
-def profile_top(argv: list[str], top: int = 25) -> str:
+def profile_top(argv: list[str], env: dict, top: int = 25) -> str:
     """The slowest functions (cumulative) of one cold run under cProfile."""
     import io
     import pstats
 
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "score.prof"
-        subprocess.run(as_python(argv, "-m", "cProfile", "-o", str(out)), capture_output=True, check=True)
+        subprocess.run(as_python(argv, "-m", "cProfile", "-o", str(out)), capture_output=True, check=True,
+                       env=env)
         s = io.StringIO()
         pstats.Stats(str(out), stream=s).sort_stats("cumulative").print_stats(top)
         return s.getvalue()
@@ -112,28 +131,33 @@ def main() -> None:
     ap.add_argument("--model", type=Path, required=True, help="a model file (planetvib demo writes one)")
     ap.add_argument("--runs", type=int, default=5, help="runs of each (median)")
     ap.add_argument("--profile", action="store_true", help="import times and cProfile of one cold run")
+    ap.add_argument("--as-is", action="store_true",
+                    help="the cold runs in this environment as it is (PYTHONDONTWRITEBYTECODE included)")
     a = ap.parse_args()
     os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(tempfile.gettempdir()) / "nb_cache"))
+    env = child_env(a.as_is)
     with tempfile.TemporaryDirectory() as d:
         path = a.file or simulated(Path(d))
         size_mb = path.stat().st_size / 1e6
         argv = entry() + ["score", str(path), "--model", str(a.model)]
-        run_cold(argv)                                  # numba's cache and the OS file cache, warmed
-        cold = [run_cold(argv) for _ in range(a.runs)]
-        warm = warm_times(a.model, path, a.runs)
+        run_cold(argv, env)                             # numba's cache, the bytecode and the OS file cache
+        cold = [run_cold(argv, env) for _ in range(a.runs)]
+        files, table = warm_times(a.model, path, a.runs)
         if a.profile:
             print("largest imports of a cold run (cumulative s; indented: imported by the line above it):")
-            for s, name in import_times(argv):
+            for s, name in import_times(argv, env):
                 print(f"  {s:6.3f}  {name}")
-            print(profile_top(argv))
+            print(profile_top(argv, env))
     wall, cpu = statistics.median(w for w, _ in cold), statistics.median(c for _, c in cold)
+    bytecode = "as the environment has it" if a.as_is else "bytecode cached"
     print(f"planetvib score of {path.name} ({size_mb:.1f} MB) with {a.model.name}, CPU {cpu_name()}, "
           f"median of {a.runs}:")
-    print(f"  cold (new process): {wall:.2f} s wall, {cpu:.2f} s CPU   (wall of each run: "
+    print(f"  cold (new process, {bytecode}): {wall:.2f} s wall, {cpu:.2f} s CPU   (wall of each run: "
           + ", ".join(f"{w:.2f}" for w, _ in cold) + ")")
-    print(f"  warm (in-process score_files): {statistics.median(warm):.3f} s   (each run: "
-          + ", ".join(f"{w:.3f}" for w in warm) + ")")
-    print(f"cold_s={wall:.2f} cold_cpu_s={cpu:.2f} warm_s={statistics.median(warm):.3f}")
+    print(f"  warm (in-process): score_files {statistics.median(files):.3f} s, score_table of its features "
+          f"{statistics.median(table):.3f} s")
+    print(f"cold_s={wall:.2f} cold_cpu_s={cpu:.2f} warm_s={statistics.median(files):.3f} "
+          f"warm_table_s={statistics.median(table):.3f}")
 
 
 if __name__ == "__main__":

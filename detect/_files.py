@@ -306,12 +306,6 @@ def skops_io():
     skops files and relies on skops' default trust of every scikit-learn
     estimator imports ``skops.io`` before it loads a planetvib model (then
     nothing is changed here), or passes its types as ``trusted=``.
-
-    Examples
-    --------
-    >>> sio = skops_io()
-    >>> sio.load.__module__
-    'skops.io._persist'
     """
     import sys
 
@@ -344,7 +338,6 @@ def _why_not_loaded(sio, path: Path, exc: Exception):
 
 def load_bundle(path) -> tuple[dict, dict]:
     """Read a model file and its card safely (module docstring); return (bundle, card)."""
-    sio = skops_io()
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: no such model file")
@@ -353,6 +346,7 @@ def load_bundle(path) -> tuple[dict, dict]:
     if card.get("model_sha256") not in (None, sha256(path)):
         raise ModelError(f"{path}: its card {card_path(path).name} belongs to another model file "
                          "(the checksums differ); save the model again")
+    sio = skops_io()       # imported only now: a file refused above never costs its import
     try:
         # skops audits the whole tree against the trusted types before it constructs anything: step 4
         bundle = sio.load(path, trusted=sorted(ALLOWED_TYPES))

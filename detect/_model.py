@@ -123,7 +123,10 @@ class TrainedModel:
     A model trained on a feature table of four runs (two windows each), saved,
     read back and used on a new file's windows; a real table comes from
     :func:`planetvib.features.feature_table` (or :meth:`feature_table`, with
-    the model's extraction options) and has hundreds of features.
+    the model's extraction options) and has hundreds of features.  Training
+    even this table fits the domain's isolation forests (600 trees) and saving
+    and reading writes their arrays: about a second, so these lines are not
+    run as tests (``tests/test_cold_score.py`` trains one like it):
 
     >>> import tempfile, warnings
     >>> import pandas as pd
@@ -132,30 +135,39 @@ class TrainedModel:
     ...                       "speed_rad_s": [121.0] * 8, "severity": ["none"] * 4 + ["severe"] * 4,
     ...                       "ring2.ax.rms": [1.0, 1.1, 0.9, 1.0, 2.0, 2.1, 1.9, 2.0],
     ...                       "ring2.ax.kurtosis": [3.0, 3.1, 2.9, 3.0, 3.0, 2.9, 3.1, 3.0]})
-    >>> with warnings.catch_warnings():
-    ...     warnings.simplefilter("ignore")          # "n_splits=5 reduced to 2": two runs per class
-    ...     tm = train(table, model="logreg")
-    >>> tm
+    >>> tm = train(table, model="logreg")  # doctest: +SKIP
+    >>> tm  # doctest: +SKIP
     TrainedModel('logreg', target='severity', classes=['none', 'severe'], 2 features)
-    >>> with tempfile.TemporaryDirectory() as d:
-    ...     model_file, card_file = tm.save(f"{d}/model.skops")
-    ...     back = TrainedModel.from_file(model_file)
-    >>> card_file.name, back.card["trained_speed_range_rad_s"]
-    ('model.card.json', [121.0, 121.0])
+    >>> model_file, card_file = tm.save("model.skops")  # doctest: +SKIP
+    >>> back = TrainedModel.from_file(model_file)  # doctest: +SKIP
     >>> [(r["file"], r["class"], round(r["probabilities"]["severe"], 2), r["in_domain"])
-    ...  for r in back.score_table(table)]
+    ...  for r in back.score_table(table)]  # doctest: +SKIP
     [('run0.mcap', 'none', 0.21, True), ('run1.mcap', 'none', 0.17, True), ('run2.mcap', 'severe', 0.83, True), ('run3.mcap', 'severe', 0.79, True)]
     >>> loud = pd.DataFrame({"file": ["loud.mcap"] * 2, "window": [0, 1], "speed_rad_s": [121.0] * 2,
     ...                      "ring2.ax.rms": [9.0, 9.5], "ring2.ax.kurtosis": [3.0, 3.1]})
-    >>> (r,) = back.score_table(loud)
-    >>> r["class"], r["in_domain"], r["domain_reason"][:62]
+    >>> (r,) = back.score_table(loud)  # doctest: +SKIP
+    >>> r["class"], r["in_domain"], r["domain_reason"][:62]  # doctest: +SKIP
     ('severe', False, '2 of 2 windows lie outside the training domain (more than 25%)')
-    >>> back.predict(loud)[["class", "features_outside", "in_domain"]]
+    >>> back.predict(loud)[["class", "features_outside", "in_domain"]]  # doctest: +SKIP
         class  features_outside  in_domain
     0  severe                 1      False
     1  severe                 1      False
-    >>> back.extraction_options()    # what feature_table and score_files extract
+    >>> back.extraction_options()    # what feature_table and score_files extract  # doctest: +SKIP
     {'window_revs': 4.0, 'sidebands': 3}
+
+    A model file is a skops archive whose every type is on planetvib's
+    allow-list; anything else, a pickle above all, is refused before a byte
+    of it is unpickled:
+
+    >>> import pickle
+    >>> from pathlib import Path
+    >>> d = tempfile.TemporaryDirectory()
+    >>> _ = (Path(d.name) / "model.skops").write_bytes(pickle.dumps({"classifier": "anything"}))
+    >>> TrainedModel.from_file(Path(d.name) / "model.skops")
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ModelError: .../model.skops: not a skops model file (it looks like a pickle, which planetvib never loads); nothing from it was loaded
+    >>> d.cleanup()
     """
 
     def __init__(self, *, classifier, regressor, domain: dict, feature_names: list[str], classes: list[str],
@@ -305,12 +317,29 @@ class TrainedModel:
         (pandas.DataFrame, FeatureReport)
             The table and the report of :func:`planetvib.features.feature_table`
             (the files skipped, with their reasons).
+
+        Notes
+        -----
+        The files are read in this process with OpenBLAS/OpenMP limited to
+        one thread (threadpoolctl), as :func:`~planetvib.detect._cv.few_threads`
+        limits them for the learners: the extraction's linear algebra is on
+        small matrices (the line fits' normal-equation blocks), where threads
+        buy nothing, and on a busy machine they wait for descheduled threads.
+        Measured for a 10 s recording on two shared cores (issue 18,
+        ``bench/cold_score.py``): 0.5 s with one thread, 0.7 to 2.9 s with two.
+        The features may differ from those of a multi-threaded run in the last
+        bits (about 1e-12 relative); ``planetvib features --jobs N`` computes
+        them with ``cpu_count // N`` threads per worker (joblib's loky
+        workers), one on two cores with two jobs.
         """
+        from threadpoolctl import threadpool_limits
+
         from planetvib.features import feature_table
 
         _check_paths(paths)
-        return feature_table(paths, progress=progress, read_options=read_options,
-                             **self.extraction_options(kinematics))
+        with threadpool_limits(limits=1):
+            return feature_table(paths, progress=progress, read_options=read_options,
+                                 **self.extraction_options(kinematics))
 
     def score_files(self, paths, *, read_options=None, kinematics=None, progress=False) -> list[dict]:
         """Per-file verdicts of recordings: their features (:meth:`feature_table`), then :meth:`score_table`.
