@@ -153,14 +153,14 @@ def _score_fresh(folder: Path, tm, model_path: Path, df, *, quick: bool, progres
     loaded = TrainedModel.from_file(model_path)
     fdf, _ = feature_table([fresh_path], progress=False, **DEMO_EXTRACTION)
     t_score = time.perf_counter()
-    s = loaded.score_files(fdf)[0]
+    s = loaded.score_table(fdf)[0]
     score_s = time.perf_counter() - t_score
     # what the ring accelerometers alone would have said of the same file, and
     # how much of the fresh run's eccentricity each sensor saw
     accel = None
     if tm.card.get("sensors") == "all" and "encoders" in (tm.card.get("sensor_needs") or {}):
         accel_model = train(df, model=tm.card["selected_model"], sensors="accel", progress=False)
-        a = accel_model.score_files(fdf)[0]
+        a = accel_model.score_table(fdf)[0]
         accel = {k: a[k] for k in ("class", "eccentricity_um")}
     seen = sensor_visibility(fresh, sim)
     shares = in_phase_share(sim.system, *planet_arrays(sim.system, fresh))

@@ -5,7 +5,7 @@ out a whole dataset generated with another ``--base-seed``: new
 eccentricity phases, loads, speeds and noise, none of which a fold could
 have leaked.  For each sensor set (accelerometers, encoders, both) and each
 named model it trains on TRAIN, predicts every window of TEST and scores
-every file (``TrainedModel.score_files``), and prints per nominal speed the
+every file (``TrainedModel.score_table``), and prints per nominal speed the
 window-level and the file-level balanced accuracy, the MAE of the
 eccentricity estimate (µm) and the file confusion matrix.  Nothing here is
 timed.
@@ -35,7 +35,7 @@ from planetvib.labels import DEFAULT_BINS
 def figures(tm, test: pd.DataFrame) -> list[dict]:
     """Per nominal speed: window and file balanced accuracy, MAE (µm), file confusion matrix."""
     win = tm.predict(test)
-    files = pd.DataFrame(tm.score_files(test)).set_index("file")
+    files = pd.DataFrame(tm.score_table(test)).set_index("file")
     truth = test.groupby("file")[["severity", "eccentricity_um", "speed_nominal_rad_s"]].first()
     classes = list(DEFAULT_BINS.names)
     out = []
