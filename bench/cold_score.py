@@ -144,7 +144,7 @@ def main() -> None:
         cold = [run_cold(argv, env) for _ in range(a.runs)]
         files, table = warm_times(a.model, path, a.runs)
         if a.profile:
-            print("largest imports of a cold run (cumulative s; indented: imported by the line above it):")
+            print("largest imports of a cold run (cumulative s, python -X importtime; indented by import depth):")
             for s, name in import_times(argv, env):
                 print(f"  {s:6.3f}  {name}")
             print(profile_top(argv, env))

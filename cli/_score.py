@@ -84,9 +84,26 @@ def _in_flags(results: list[dict]) -> list[dict]:
 _REASON_KEYS = frozenset({"domain_reason", "check", "notes", "reason"})
 
 
+def _freeze_at_exit() -> None:
+    """At the interpreter's exit, :func:`gc.freeze` what is alive (once, however often score runs).
+
+    Python's finalization clears the modules and runs the cyclic garbage collector over every object
+    still tracked: after a score, some 210 000 (scikit-learn, SciPy, pandas, numba, the model), which took
+    0.8-1.2 s of a 4 s cold ``planetvib score`` on two shared cores, against 0.1 s frozen (issue 18,
+    ``bench/cold_score.py``).  The handler runs only when the process exits (not when ``main`` is called
+    in a running program); what it skips is the collection of cycles whose memory the operating system
+    reclaims anyway (stdout is still flushed, the other ``atexit`` handlers still run)."""
+    import atexit
+    import gc
+
+    atexit.unregister(gc.freeze)
+    atexit.register(gc.freeze)
+
+
 @command("score")
 def _cmd_score(args) -> int:
     from planetvib.detect import TrainedModel, scores_frame
+    _freeze_at_exit()
     tm = TrainedModel.from_file(args.model)
     df, rep = tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args))
     if rep.n_ok == 0:

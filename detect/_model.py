@@ -378,8 +378,7 @@ class TrainedModel:
         Examples
         --------
         The demo's model and the fresh recording it never saw (``planetvib
-        demo`` writes both, in minutes; the class's example trains a model in
-        a fraction of a second):
+        demo`` writes both, in minutes):
 
         >>> from planetvib.detect import TrainedModel
         >>> tm = TrainedModel.from_file("demo/model.skops")  # doctest: +SKIP
@@ -886,8 +885,7 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
     The demo's feature table (``planetvib demo`` writes it: 431 windows of 54
     simulated runs, 647 features): the five candidates compared under grouped
     folds and the best refitted, with the eccentricity regressor (minutes on
-    two cores; :class:`TrainedModel`'s example trains on a handful of rows in
-    a fraction of a second):
+    two cores; :class:`TrainedModel`'s example trains on a handful of rows):
 
     >>> import pandas as pd
     >>> from planetvib.detect import train
