@@ -1,30 +1,41 @@
-"""Peak memory of the feature stage's parent against the number of files (issue 18).
+"""Peak memory of ``planetvib features``' parent process against the number of files (issue 18).
 
-One short recording (``--duration`` s of the default scenario: ring 2's
-three channels, the tachometer, the two shaft encoders) is linked ``N``
-times into a folder, and each method runs in a fresh process on it with one
-worker (in-process, so the peak includes one file's extraction, which does
-not depend on ``N``):
+A small real dataset is generated once (``planetvib.data.generate_dataset``:
+two levels x ``--distinct / 2`` seeds of ``--duration`` s at ``--speed``
+rad/s, the default scenario's channels: ring 2's three, the tachometer, the
+two shaft encoders).  For each ``N`` a dataset folder of ``N`` runs is made
+from it: ``runs/`` holds ``N`` symbolic links to its recordings and
+``manifest.parquet`` ``N`` rows (the source's rows in turn, each with its
+own run id, file and scenario hash), so that the feature stage reads it as a
+dataset: its files from the manifest, their labels with them.
 
-* ``table``: :func:`planetvib.features.feature_table` then ``save_features``
-  (every row in the parent until the one parquet file is written);
-* ``stream``: :func:`planetvib.features.write_feature_table` (each file's
-  rows to a part file as computed, then streamed into the table a row group
-  at a time).
+``planetvib features DATASET -o FEATURES.parquet --quiet --jobs J`` then runs
+in a fresh process for each ``N`` and ``J``, and the process reports its own
+peak resident set (``VmHWM`` of ``/proc/self/status``; ``ru_maxrss`` of
+``RUSAGE_SELF`` is the same figure): the parent alone, never its workers.
+With ``--jobs 1`` the parent also extracts every file (one file's extraction
+costs the same whatever ``N``); with ``--jobs 2`` it warms numba's cache
+(``--quiet``: no first file timed for an estimate) and the workers extract.
+Before any figure, one run on the source dataset warms numba's on-disk
+cache.  ``--group-rows K`` adds :func:`planetvib.features.write_feature_table`
+(the function the command calls, ``--jobs 1``) with row groups of ``K``
+rows, so that a group is full before the smallest ``N``; ``--table`` adds
+the in-memory :func:`planetvib.features.feature_table` and
+``save_features`` (every row held until the one parquet file is written).
 
-Printed per ``N``: the peak resident set (``ru_maxrss``) of each, its wall
-time, the rows written, and the peak's growth per 1,000 files between the
-smallest and the largest ``N``.  What a user would use instead is the
-in-memory table, measured in the same run.
+Printed per ``N`` and ``J``: the parent's peak RSS, the wall time, the rows
+written; then the peak's growth per 1,000 files between the smallest and the
+largest ``N``.
 
-Measured (2026-12-18, AMD EPYC, shared machine, ``--files 500,5000 --duration 0.5``): peak RSS
-374.8 / 1,029.9 MiB (table) against 356.0 / 420.2 MiB (stream), growing 145.6 against 14.3 MiB per
-1,000 files; what still grows with the streamed table is the parent's bookkeeping (each file's path
-and manifest labels, its report entry), about 14 KB a file.
+Measured (2026-12-25, AMD EPYC, 2 cores shared with other jobs, the defaults: ``--files 500,5000 --jobs 1,2``,
+runs of 0.2 s at 400 rad/s, one window a file), before issue 18's bookkeeping work (commit e9bca43): the
+parent's peak RSS 376.6 / 466.9 MiB at 500 / 5,000 files with ``--jobs 1`` (+20.1 MiB per 1,000 files),
+413.8 / 918.4 MiB with ``--jobs 2`` (+112.1 MiB per 1,000 files: the workers' results, each file's rows,
+queued in the parent faster than it wrote them to the checkpoint).
 
 Run::
 
-    python bench/features_memory.py [--files 500,5000] [--duration 1.0]
+    python bench/features_memory.py [--files 500,5000] [--jobs 1,2] [--folder DIR] [--group-rows K] [--table]
 """
 from __future__ import annotations
 
@@ -39,57 +50,130 @@ from pathlib import Path
 
 from _machine import cpu_name  # bench/_machine.py (bench/ is the script's folder, first on sys.path)
 
+#: Runs ``planetvib features`` (or the in-memory table) in this process and prints its own peak RSS.
 CHILD = r"""
 import resource, sys, time
-from planetvib.features import feature_table, save_features, write_feature_table
-method, folder, out = sys.argv[1:4]
 t = time.perf_counter()
-if method == "table":
-    df, rep = feature_table([folder], progress=False)
-    save_features(df, out)
+mode, args = sys.argv[1], sys.argv[2:]
+if mode == "table":
+    from planetvib.features import feature_table, save_features
+    df, rep = feature_table([args[0]], progress=False)
+    save_features(df, args[1])
+    rc = 0
+elif mode == "groups":
+    from planetvib.features import write_feature_table
+    rep = write_feature_table([args[0]], args[1], progress=False, rows_per_row_group=int(args[2]))
+    rc = 0
 else:
-    rep = write_feature_table([folder], out, progress=False)
-print(rep.n_windows, time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    from planetvib.cli.main import main
+    rc = main(args)
+wall = time.perf_counter() - t
+hwm = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM:"))
+print("BENCH", rc, wall, hwm, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 """
+
+
+def make_source(folder: Path, *, distinct: int, duration_s: float, speed_rad_s: float) -> Path:
+    """A real dataset of ``distinct`` runs (two levels, ``distinct // 2`` seeds each)."""
+    from planetvib.data import DatasetSpec, generate_dataset
+
+    spec = DatasetSpec(eccentricities_um=(0.0, 40.0), speeds_rad_s=(speed_rad_s,), seeds=max(1, distinct // 2),
+                       duration_s=duration_s, transient_s=0.05)
+    rep = generate_dataset(folder, spec, progress=False)
+    if rep.failed:
+        raise SystemExit(f"the source dataset failed: {rep.summary()}")
+    return folder
+
+
+def make_dataset(source: Path, folder: Path, n: int) -> Path:
+    """A dataset folder of ``n`` runs: links to the source's recordings, a manifest row each."""
+    import numpy as np
+
+    from planetvib import vocab
+    from planetvib.data import read_manifest
+    from planetvib.data._dataset import RUNS_DIR, write_manifest
+
+    rows = read_manifest(source)
+    rows = rows[rows[vocab.MANIFEST_STATUS] == "done"].reset_index(drop=True)
+    big = rows.iloc[np.arange(n) % len(rows)].reset_index(drop=True)
+    ids = [f"{rid}-{i:06d}" for i, rid in enumerate(big[vocab.MANIFEST_RUN_ID])]
+    (folder / RUNS_DIR).mkdir(parents=True)
+    for new, old in zip(ids, big[vocab.MANIFEST_FILE]):
+        os.symlink((source / old).resolve(), folder / RUNS_DIR / f"{new}.mcap")
+    big[vocab.MANIFEST_RUN_ID] = ids
+    big[vocab.LABEL_SCENARIO_HASH] = ids
+    big[vocab.MANIFEST_FILE] = [f"{RUNS_DIR}/{x}.mcap" for x in ids]
+    write_manifest(folder, big.to_dict(orient="records"))
+    return folder
+
+
+def measure(mode: str, args: list[str], out: Path) -> tuple[int, float, float]:
+    """Run the child: (rows written to ``out``, wall s, the process's peak RSS in MiB)."""
+    import pyarrow.parquet as pq
+
+    p = subprocess.run([sys.executable, "-c", CHILD, mode, *args], capture_output=True, text=True)
+    line = [x for x in p.stdout.splitlines() if x.startswith("BENCH ")]
+    if p.returncode != 0 or not line or line[-1].split()[1] != "0":
+        raise SystemExit(f"failed: {mode} {' '.join(args)}\n{p.stdout}\n{p.stderr}")
+    _, _, wall, hwm_kb, _ = line[-1].split()
+    return pq.ParquetFile(out).metadata.num_rows, float(wall), int(hwm_kb) / 1024.0
+
+
+def plan(ds: Path, tmp: Path, n: int, jobs: list[int], group_rows: int | None, table: bool) -> list:
+    """The measurements of one dataset: (name, child mode, child arguments, output)."""
+    runs = []
+    for j in jobs:
+        out = tmp / f"f{n}-{j}.parquet"
+        runs.append((f"jobs {j}", "cli", ["features", str(ds), "-o", str(out), "--quiet", "--jobs", str(j)], out))
+    if group_rows:
+        out = tmp / f"g{n}.parquet"
+        runs.append((f"groups of {group_rows}", "groups", [str(ds), str(out), str(group_rows)], out))
+    if table:
+        out = tmp / f"t{n}.parquet"
+        runs.append(("table", "table", [str(ds), str(out)], out))
+    return runs
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--files", default="500,5000", help="numbers of files, comma list")
-    ap.add_argument("--duration", type=float, default=1.0, help="s of the one recording (at least one 4-revolution window: 0.47 s at 121 rad/s)")
+    ap.add_argument("--jobs", default="1,2", help="worker counts, comma list")
+    ap.add_argument("--distinct", type=int, default=4, help="distinct recordings the datasets link to")
+    ap.add_argument("--duration", type=float, default=0.2,
+                    help="s of each recording (at least one 4-revolution window: 0.14 s at 400 rad/s)")
+    ap.add_argument("--speed", type=float, default=400.0, help="nominal input speed of the runs, rad/s")
+    ap.add_argument("--folder", help="where to build the datasets (default the system's temporary folder)")
+    ap.add_argument("--group-rows", type=int, help="also write_feature_table (jobs 1) with row groups of this many "
+                                                   "rows, so that a group is full before the smallest N")
+    ap.add_argument("--table", action="store_true", help="also the in-memory feature_table (jobs 1)")
     args = ap.parse_args(argv)
-    from planetvib.data import write_recording
-    from planetvib.sim import Scenario, simulate
-
     counts = [int(x) for x in args.files.split(",")]
+    jobs = [int(x) for x in args.jobs.split(",")]
     print(f"CPU: {cpu_name()}; python {platform.python_version()}")
-    with tempfile.TemporaryDirectory(prefix="pv-mem-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="pv-mem-", dir=args.folder) as tmp:
         tmp = Path(tmp)
-        res = simulate(Scenario(duration_s=args.duration, snr_db=20.0))
-        src = tmp / "one.mcap"
-        write_recording(src, samples=res.samples, sample_rate=res.sample_rate, channels=res.channels,
-                        units=res.units, labels=res.labels, tacho=res.tacho, encoders=res.encoders)
-        rows = {}
+        source = make_source(tmp / "source", distinct=args.distinct, duration_s=args.duration,
+                             speed_rad_s=args.speed)
+        # numba's cache warmed (and the rows checked) before any figure: a compilation would count in a peak
+        rows, _, _ = measure("cli", ["features", str(source), "-o", str(tmp / "warm.parquet"), "--quiet"],
+                             tmp / "warm.parquet")
+        print(f"each file gives {rows / args.distinct:g} row(s)")
+        peaks: dict = {}
         for n in counts:
-            folder = tmp / f"n{n}"
-            folder.mkdir()
-            for i in range(n):
-                os.symlink(src, folder / f"r{i:06d}.mcap")
-            for method in ("table", "stream"):
-                out = tmp / f"{method}{n}.parquet"
+            ds = make_dataset(source, tmp / f"n{n}", n)
+            for name, mode, child_args, out in plan(ds, tmp, n, jobs, args.group_rows, args.table):
                 t0 = time.perf_counter()
-                p = subprocess.run([sys.executable, "-c", CHILD, method, str(folder), str(out)], capture_output=True,
-                                   text=True, check=True)
-                windows, wall, rss_kb = p.stdout.split()[-3:]
-                rows[(n, method)] = (int(windows), float(wall), int(rss_kb) / 1024.0)
-                print(f"{n:6d} files  {method:6s}: peak RSS {int(rss_kb) / 1024:8.1f} MiB, {float(wall):7.1f} s, "
-                      f"{windows} windows, {out.stat().st_size / 1e6:.1f} MB  (process {time.perf_counter() - t0:.1f} s)",
-                      flush=True)
+                rows, wall, peak = measure(mode, child_args, out)
+                peaks[(n, name)] = peak
+                print(f"{n:6d} files  {name:15s}: parent's peak RSS {peak:8.1f} MiB, {wall:7.1f} s, {rows} rows "
+                      f"(process {time.perf_counter() - t0:.1f} s)", flush=True)
+                out.unlink()
         lo, hi = min(counts), max(counts)
         if hi > lo:
-            for method in ("table", "stream"):
-                g = (rows[(hi, method)][2] - rows[(lo, method)][2]) / (hi - lo) * 1000
-                print(f"{method:6s}: peak RSS grows {g:.2f} MiB per 1,000 files")
+            for name in dict.fromkeys(k for _, k in peaks):
+                g = (peaks[(hi, name)] - peaks[(lo, name)]) / (hi - lo) * 1000
+                print(f"{name:15s}: peak RSS {peaks[(lo, name)]:.1f} MiB at {lo} files, {peaks[(hi, name)]:.1f} MiB "
+                      f"at {hi}: {g:+.2f} MiB per 1,000 files")
     return 0
 
 

@@ -72,7 +72,8 @@ def backend(jobs: int, scheduler: str | None):
 
 
 def run_tasks(fn: Callable, tasks: Iterable, *, jobs: int = 1, scheduler: str | None = None,
-              progress: bool = True, desc: str = "", unit: str = "task") -> Iterator[tuple[Any, Any]]:
+              progress: bool = True, desc: str = "", unit: str = "task",
+              total: int | None = None) -> Iterator[tuple[Any, Any]]:
     """Run ``fn(task)`` for every task; yield ``(task, result)`` as each completes.
 
     Parameters
@@ -80,24 +81,33 @@ def run_tasks(fn: Callable, tasks: Iterable, *, jobs: int = 1, scheduler: str | 
     fn : callable
         A top-level (picklable) function of one argument.
     tasks : iterable
+        Listed first, unless ``total`` is given: then taken as the workers
+        need them (joblib keeps about two per worker in flight; with workers
+        it takes them in its own thread, so the iterable must not change
+        what the caller's thread reads meanwhile).
     jobs : int
         Local worker processes (1 runs in this process, no pickling).
     scheduler : str, optional
         A dask.distributed scheduler address; overrides ``jobs``.
     progress : bool
         A tqdm bar with tasks done and the time left.
+    total : int, optional
+        The number of tasks, for the bar, when ``tasks`` is not to be listed
+        first (a generator over a long input).
 
     Yields
     ------
     (task, result) where result is ``fn(task)`` or a :class:`TaskFailure`.
     """
-    tasks = list(tasks)
+    if total is None:
+        tasks = list(tasks)
+        total = len(tasks)
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ConfigError("jobs", jobs, "an integer >= 1")
     bar = None
-    if progress and tasks:
+    if progress and total:
         from tqdm.auto import tqdm
-        bar = tqdm(total=len(tasks), desc=desc, unit=unit, smoothing=0.1)
+        bar = tqdm(total=total, desc=desc, unit=unit, smoothing=0.1)
     try:
         if jobs == 1 and scheduler is None:
             for t in tasks:

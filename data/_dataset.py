@@ -83,7 +83,20 @@ ESTIMATE_FROM_RUNS = 10
 def parse_levels(text: str, option: str) -> list[float]:
     """``"0:80:10"`` (start:stop:step, stop included) or ``"0,20,40"`` -> floats.
 
-    ``option`` is the field an error names (``eccentricities_um``)."""
+    ``option`` is the field an error names (``eccentricities_um``).
+
+    Examples
+    --------
+    >>> from planetvib.data import parse_levels
+    >>> parse_levels("0:80:20", "eccentricities_um")
+    [0.0, 20.0, 40.0, 60.0, 80.0]
+    >>> parse_levels("0, 35.5", "eccentricities_um")
+    [0.0, 35.5]
+    >>> parse_levels("80:0:20", "eccentricities_um")
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.ConfigError: eccentricities_um: got '80:0:20', expected start:stop:step with step > 0 and stop >= start
+    """
     text = str(text).strip()
     try:
         parts = [float(x) for x in text.split(":")] if ":" in text else None
@@ -139,6 +152,21 @@ class DatasetSpec:
     (``speed_nominal_rad_s``) times U(1 - speed_spread, 1 + speed_spread),
     so with a range the actual speeds lie within ``speed_spread`` of
     ``[LO, HI]``; ``speed_spread=0`` keeps them in it.
+
+    Examples
+    --------
+    Two levels at two listed speeds, two seeds each (8 runs), and the same
+    levels with each run's speed drawn from 100-400 rad/s (4 runs):
+
+    >>> from planetvib.data import DatasetSpec
+    >>> spec = DatasetSpec(eccentricities_um=(0, 40), speeds_rad_s=(121.0, 200.0), seeds=2)
+    >>> spec.eccentricities_um, spec.snr_db, spec.duration_s
+    ((0.0, 40.0), (20.0,), 2.0)
+    >>> DatasetSpec.from_json(spec.to_json()) == spec      # what dataset.json holds
+    True
+    >>> drawn = DatasetSpec(eccentricities_um=(0, 40), speed_range_rad_s=(100, 400), seeds=2)
+    >>> drawn.speeds_rad_s, drawn.nominal_speed_bounds()
+    ((), (100.0, 400.0))
     """
 
     preset: str = vocab.DEFAULT_PRESET
@@ -437,7 +465,30 @@ def write_manifest(folder: Path, rows: list[dict]) -> Path:
 
 
 def read_manifest(folder):
-    """The manifest of a dataset folder (RecordingError if absent or unreadable)."""
+    """The manifest of a dataset folder (RecordingError if absent or unreadable).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from planetvib.data import DatasetSpec, generate_dataset, read_manifest
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = Path(tmp.name) / "ds"
+    >>> _ = generate_dataset(folder, DatasetSpec(eccentricities_um=(0.0, 40.0), speeds_rad_s=(121.0,), seeds=1, duration_s=0.05,
+    ...                    transient_s=0.0, sample_rate_hz=5120.0), progress=False)
+    >>> m = read_manifest(folder)
+    >>> print(m[["status", "eccentricity_um", "severity", "speed_rad_s"]].round(2).to_string())
+      status  eccentricity_um  severity  speed_rad_s
+    0   done              0.0      none       119.38
+    1   done             40.0  moderate       122.61
+    >>> bool(m["file"].str.startswith("runs/").all())
+    True
+    >>> read_manifest(tmp.name)
+    Traceback (most recent call last):
+    ...
+    planetvib.errors.RecordingError: ...: not a planetvib dataset folder (no manifest.parquet)
+    >>> tmp.cleanup()
+    """
     import pandas as pd
     path = Path(folder) / MANIFEST_FILE
     if not path.is_file():
@@ -449,6 +500,20 @@ def read_manifest(folder):
 
 
 def is_dataset(path) -> bool:
+    """Whether ``path`` is a dataset folder: a folder with ``dataset.json`` or ``manifest.parquet``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from planetvib.data import DatasetSpec, is_dataset
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     before = is_dataset(tmp)
+    ...     _ = (Path(tmp) / "dataset.json").write_text(DatasetSpec().to_json())
+    ...     after = is_dataset(tmp)
+    >>> before, after
+    (False, True)
+    """
     p = Path(path)
     return p.is_dir() and ((p / SPEC_FILE).is_file() or (p / MANIFEST_FILE).is_file())
 
@@ -506,6 +571,33 @@ def generate_dataset(folder, spec: DatasetSpec | None = None, *, jobs: int = 1, 
         Rewrite the manifest at most this often while running (and always at
         the end); the recordings are the truth, so a lost manifest update
         costs nothing on resume.
+
+    Returns
+    -------
+    GenerationReport
+        Runs planned, already done, generated now and failed (with their
+        messages), and the wall time.
+
+    Examples
+    --------
+    Two runs of 0.05 s; a second call resumes the folder's own spec and finds
+    nothing left to make:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from planetvib.data import DatasetSpec, generate_dataset
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = Path(tmp.name) / "ds"
+    >>> rep = generate_dataset(folder, DatasetSpec(eccentricities_um=(0.0, 40.0), speeds_rad_s=(121.0,), seeds=1, duration_s=0.05,
+    ...                    transient_s=0.0, sample_rate_hz=5120.0), progress=False)
+    >>> rep.planned, rep.generated, rep.failed
+    (2, 2, [])
+    >>> sorted(p.name for p in folder.iterdir()), len(list((folder / "runs").glob("*.mcap")))
+    (['dataset.json', 'manifest.parquet', 'runs'], 2)
+    >>> again = generate_dataset(folder, progress=False)
+    >>> again.already_done, again.generated
+    (2, 0)
+    >>> tmp.cleanup()
     """
     from planetvib._executor import TaskFailure, run_tasks
 
@@ -684,6 +776,24 @@ def dataset_summary(folder) -> dict:
     whole range (``"none @ 100-400 rad/s"``), since every run has a speed of
     its own; ``speed_histogram`` (:func:`speed_histogram`) shows how they
     spread over it, in :data:`SPEED_HISTOGRAM_BINS` bins.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from planetvib.data import DatasetSpec, dataset_summary, generate_dataset
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = Path(tmp.name) / "ds"
+    >>> _ = generate_dataset(folder, DatasetSpec(eccentricities_um=(0.0,), speeds_rad_s=(121.0,), seeds=1, duration_s=0.05,
+    ...                    transient_s=0.0, sample_rate_hz=5120.0), progress=False)
+    >>> s = dataset_summary(folder)
+    >>> s["runs"], s["done"], s["failed"], round(s["total_duration_s"], 3), s["missing_files"]
+    (1, 1, 0, 0.05, [])
+    >>> s["per_class_speed"]
+    {'none @ 121 rad/s': {'done': 1}}
+    >>> s["speed_histogram"]["bins"]
+    [{'lo_rad_s': 121.0, 'hi_rad_s': 121.0, 'runs': 1, 'done': 1}]
+    >>> tmp.cleanup()
     """
     folder = Path(folder)
     df = read_manifest(folder)

@@ -13,6 +13,7 @@ unexpected, so that one file never takes a whole table down.
 """
 from __future__ import annotations
 
+import array
 import fnmatch
 import itertools
 import json
@@ -37,9 +38,9 @@ __all__ = ["feature_table", "write_feature_table", "save_features", "FeatureRepo
 #: of ~1,000 float32 features), and the file's footer, which the writer keeps until it closes, has one
 #: entry per group and column (with 64 one-window files a group it grew by 26 MB per 1,000 files).
 ROWS_PER_ROW_GROUP = 8192
-#: Part tables read before they are combined into one chunk per column (a one-window part's ~1,000 column
-#: arrays cost about half a megabyte of buffers and metadata).
-PARTS_PER_COMBINE = 32
+#: Rows of the largest chunk a row group is assembled from (:class:`_RowGroup`): a merge of part tables copies at
+#: most this many rows (5.6 MB of ~700 float64 features) at once.
+ROWS_PER_CHUNK = 1024
 #: A feature run of at least this many files to compute says first about how long it will take (with a progress
 #: bar), from the time of its first file.
 ESTIMATE_FROM_FILES = 10
@@ -66,6 +67,30 @@ class FeatureReport:
         (in the workers too).
     families : dict of str to dict
         Per file, ``{"computed": [...], "skipped": {family: reason}}``.
+    unlabelled : list of str
+        The files no row of the user's labels matched (with ``labels=``).
+    unused_labels : list of str
+        The user's label rows (their ``file`` patterns) that matched no file.
+    n_resumed : int
+        Files whose rows came from the checkpoint of an interrupted run.
+
+    Every list is part of the table's ``attrs["report"]`` (:meth:`to_dict`),
+    so it is kept whole: a few hundred bytes a file (one shared families dict
+    per kind of file), while the rows never stay in the parent
+    (:func:`write_feature_table`).
+
+    Examples
+    --------
+    >>> from planetvib.features import FeatureReport
+    >>> rep = FeatureReport(n_files=3, n_ok=2, n_windows=4, skipped=[("c.mcap", "holds no whole window")],
+    ...                     families={f: {"computed": ["time"], "skipped": {"mesh": "no kinematics"}}
+    ...                               for f in ("a.mcap", "b.mcap")})
+    >>> print(rep.summary())
+    features: 3 files, 2 processed (4 windows), 1 skipped
+      skipped c.mcap: holds no whole window
+      family mesh skipped in 2 file(s): no kinematics
+    >>> rep.n_skipped, rep.to_dict()["skipped"]
+    (1, [['c.mcap', 'holds no whole window']])
     """
 
     n_files: int = 0
@@ -140,6 +165,14 @@ def _task_key(file: str, labels: dict, options: Mapping, read_options: Mapping) 
 
 def _save_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
     """One file's rows into the checkpoint folder (atomically; a failure only costs the resume)."""
+    try:
+        _write_part(folder, key, df, ws)
+    except OSError as exc:
+        warnings.warn(f"checkpoint {folder}: {exc}; an interrupted run would start over", stacklevel=3)
+
+
+def _write_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
+    """One file's rows as ``folder/<key>.parquet``, written atomically (OSError if it cannot be)."""
     import pyarrow.parquet as pq
 
     from planetvib._io import atomic_path
@@ -148,12 +181,9 @@ def _save_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None:
     # access, which made writing a part with its ~1,000 feature names cost seconds
     attrs = {**df.attrs, "warnings": list(ws)}
     table = _arrow_table(df).replace_schema_metadata(_attrs_metadata(attrs))
-    try:
-        folder.mkdir(exist_ok=True)
-        with atomic_path(folder / f"{key}.parquet") as tmp:
-            pq.write_table(table, tmp)
-    except OSError as exc:
-        warnings.warn(f"checkpoint {folder}: {exc}; an interrupted run would start over", stacklevel=3)
+    folder.mkdir(exist_ok=True)
+    with atomic_path(folder / f"{key}.parquet") as tmp:
+        pq.write_table(table, tmp)
 
 
 def _attrs_metadata(attrs: dict) -> dict:
@@ -206,6 +236,14 @@ def warm_kernels() -> None:
     float64 arrays of a real run.  Call it in the parent before starting
     workers: they then load the kernels from the on-disk cache instead of
     each compiling them.
+
+    Examples
+    --------
+    Before a process pool of one's own (:func:`feature_table` with
+    ``jobs > 1`` does it itself):
+
+    >>> from planetvib.features import warm_kernels
+    >>> warm_kernels()
     """
     from types import SimpleNamespace
 
@@ -238,46 +276,86 @@ def _known_suffixes() -> tuple[str, ...]:
 _MANIFEST_ONLY = ("status", "error", "bytes")
 
 
-def _expand(paths: Iterable[Any]) -> list[tuple[str, dict, str]]:
-    """(file, labels, reason to skip or "") for every input, dataset folders expanded.
+#: Manifest rows turned into Python values at a time (the parent never holds every row's labels as a dict).
+MANIFEST_ROWS_PER_SLICE = 1024
 
-    A dataset folder's manifest gives its files and their labels; a run the
-    manifest does not mark done is listed with the reason it is skipped.
+
+class _Inputs:
+    """Every input file in order, with its labels and a reason to skip it or "": read once, walked as often as
+    needed.
+
+    A dataset folder's manifest gives its files and their labels (its table is
+    kept as read, a few hundred bytes a row; its rows become dicts a slice at
+    a time); a run the manifest does not mark done is listed with the reason
+    it is skipped.  A folder without a manifest gives the recordings in it
+    and in ``runs/``; any other path is a file.  Every manifest is read and
+    every folder listed here, so that a bad input is an error before any
+    work starts.
     """
-    out: list[tuple[str, dict, str]] = []
-    if isinstance(paths, (str, os.PathLike)):
-        paths = [paths]
-    for p in paths:
-        p = Path(os.fspath(p))
-        if not p.is_dir():
-            out.append((str(p), {}, ""))
-            continue
-        manifest = p / MANIFEST
-        if manifest.is_file():
-            try:
-                table = pd.read_parquet(manifest)
-            except Exception as exc:  # pyarrow raises several types for a damaged file
-                raise RecordingError(manifest, f"unreadable dataset manifest: {exc}") from None
-            if "file" not in table.columns:
-                raise RecordingError(manifest, "the manifest has no 'file' column")
-            for row in table.to_dict(orient="records"):
-                f = Path(str(row.pop("file")))
-                if not f.is_absolute():
-                    f = p / f
-                status = row.get("status")
-                reason = "" if status in (None, "done") else f"the manifest says status {status!r}"
-                if row.get("error"):
-                    reason += f" ({row['error']})"
-                labels = {k: v for k, v in row.items() if k not in _MANIFEST_ONLY and not _missing(v)}
-                out.append((str(f), labels, reason))
-            continue
-        suffixes = _known_suffixes()
-        found = sorted(q for folder in (p, p / "runs") if folder.is_dir() for q in folder.iterdir()
-                       if q.is_file() and q.suffix.lower() in suffixes)
-        if not found:
-            raise RecordingError(p, f"is a folder with no {MANIFEST} and no recordings ({', '.join(suffixes)})")
-        out += [(str(q), {}, "") for q in found]
-    return out
+
+    def __init__(self, paths: Iterable[Any]):
+        if isinstance(paths, (str, os.PathLike)):
+            paths = [paths]
+        self.sources: list[tuple[Path, Any]] = []   # (folder, manifest table) | (folder, [files]) | (file, None)
+        for p in paths:
+            p = Path(os.fspath(p))
+            if not p.is_dir():
+                self.sources.append((p, None))
+            elif (p / MANIFEST).is_file():
+                self.sources.append((p, _read_manifest(p / MANIFEST)))
+            else:
+                self.sources.append((p, _recordings_in(p)))
+        self.n = sum(1 if src is None else len(src) for _, src in self.sources)
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __iter__(self):
+        """``(file, labels, reason)`` of every input, in order."""
+        for p, src in self.sources:
+            if src is None:
+                yield str(p), {}, ""
+            elif isinstance(src, list):
+                for q in src:
+                    yield q, {}, ""
+            else:
+                for start in range(0, len(src), MANIFEST_ROWS_PER_SLICE):
+                    for row in src.iloc[start:start + MANIFEST_ROWS_PER_SLICE].to_dict(orient="records"):
+                        yield _manifest_item(p, row)
+
+
+def _read_manifest(manifest: Path) -> pd.DataFrame:
+    """A dataset folder's manifest table (RecordingError if it is unreadable or has no ``file`` column)."""
+    try:
+        table = pd.read_parquet(manifest)
+    except Exception as exc:  # pyarrow raises several types for a damaged file
+        raise RecordingError(manifest, f"unreadable dataset manifest: {exc}") from None
+    if "file" not in table.columns:
+        raise RecordingError(manifest, "the manifest has no 'file' column")
+    return table
+
+
+def _manifest_item(folder: Path, row: dict) -> tuple[str, dict, str]:
+    """``(file, labels, reason to skip or "")`` of one manifest row (a dict of its columns)."""
+    f = Path(str(row.pop("file")))
+    if not f.is_absolute():
+        f = folder / f
+    status = row.get("status")
+    reason = "" if status in (None, "done") else f"the manifest says status {status!r}"
+    if row.get("error"):
+        reason += f" ({row['error']})"
+    labels = {k: v for k, v in row.items() if k not in _MANIFEST_ONLY and not _missing(v)}
+    return str(f), labels, reason
+
+
+def _recordings_in(folder: Path) -> list[str]:
+    """The recordings of a folder without a manifest, in it and in ``runs/``, sorted (RecordingError if none)."""
+    suffixes = _known_suffixes()
+    found = sorted(q for sub in (folder, folder / "runs") if sub.is_dir() for q in sub.iterdir()
+                   if q.is_file() and q.suffix.lower() in suffixes)
+    if not found:
+        raise RecordingError(folder, f"is a folder with no {MANIFEST} and no recordings ({', '.join(suffixes)})")
+    return [str(q) for q in found]
 
 
 def _missing(v: Any) -> bool:
@@ -328,13 +406,34 @@ def _match(rows: list[tuple[str, dict]] | None, file: str, used: set | None = No
 # --- one file ---------------------------------------------------------------------
 
 
-def _one(task):
-    """Read and extract one file in a worker: (df or None, reason, warnings).
+@dataclass(frozen=True)
+class _Saved:
+    """A file's rows, written by the worker to its part file: what the parent keeps of them."""
 
-    ``task`` is ``(index, file, labels, options, read_options)``; top level,
-    so that the process pool can pickle it.
+    n_rows: int
+    families: dict
+    features: tuple
+    columns: tuple
+
+    @classmethod
+    def of(cls, df: pd.DataFrame) -> "_Saved":
+        return cls(n_rows=len(df), families=dict(df.attrs.get("families", {})),
+                   features=tuple(df.attrs.get("features", [])), columns=tuple(str(c) for c in df.columns))
+
+
+def _one(task):
+    """Read and extract one file in a worker: (rows, reason, warnings), rows a DataFrame, a :class:`_Saved` or
+    None.
+
+    ``task`` is ``(index, file, labels, options, read_options, part)``; top
+    level, so that the process pool can pickle it.  ``part`` is None (the
+    rows come back as a DataFrame) or ``(folder, name, with_warnings)``: the
+    worker writes the rows to ``folder/<name>.parquet`` itself and sends back
+    only their :class:`_Saved` shape, so that the parent never holds (or
+    queues) a file's rows; if it cannot, the DataFrame comes back as without
+    ``part``.
     """
-    _, file, extra, options, read_options = task
+    _, file, extra, options, read_options, part = task
     from planetvib.data import read_recording as read
 
     with warnings.catch_warnings(record=True) as ws:
@@ -347,7 +446,15 @@ def _one(task):
             return None, exc.problem if exc.path == str(file) else str(exc), [str(w.message) for w in ws]
         except PlanetvibError as exc:
             return None, str(exc), [str(w.message) for w in ws]
-    return df, "", [str(w.message) for w in ws]
+    messages = [str(w.message) for w in ws]
+    if part is not None:
+        folder, name, with_warnings = part
+        try:
+            _write_part(Path(folder), name, df, messages if with_warnings else [])
+        except Exception:  # noqa: BLE001 - the parent saves it then, and says what went wrong, as without part
+            return df, "", messages
+        return _Saved.of(df), "", messages
+    return df, "", messages
 
 
 # --- the table ---------------------------------------------------------------------
@@ -418,13 +525,48 @@ def feature_table(
     ConfigError
         If ``scheduler`` is given but ``distributed`` is not installed, or an
         option is invalid.
+
+    Examples
+    --------
+    A folder of two recordings (a second of a synthetic channel each, with a
+    label) and a file that is no recording.  Without kinematics only the
+    families that need none are computed; windows of 0.5 s:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from planetvib.data import write_recording
+    >>> from planetvib.features import feature_table
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = Path(tmp.name)
+    >>> t = np.arange(4096) / 4096.0
+    >>> for i, a in enumerate([0.1, 0.3]):
+    ...     x = np.cos(2 * np.pi * 300.0 * t) + a * np.sin(2 * np.pi * 37.0 * t)
+    ...     _ = write_recording(folder / f"run{i}.mcap", samples=x[:, None], sample_rate=4096.0,
+    ...                         channels=["acc"], units=["m/s^2"], labels={"seed": i})
+    >>> _ = (folder / "broken.mcap").write_bytes(b"not a recording")
+    >>> df, report = feature_table([folder], progress=False, window_s=0.5)
+    >>> print(report.summary())
+    features: 3 files, 2 processed (4 windows), 1 skipped
+      skipped .../broken.mcap: is not an MCAP file: ...
+    >>> df["file"] = df["file"].map(lambda f: Path(f).name)
+    >>> print(df[["file", "window", "t_start_s", "seed", "acc.rms"]].round(3).to_string())
+            file  window  t_start_s  seed  acc.rms
+    0  run0.mcap       0        0.0     0    0.711
+    1  run0.mcap       1        0.5     0    0.711
+    2  run1.mcap       0        0.0     1    0.738
+    3  run1.mcap       1        0.5     1    0.738
+    >>> df.attrs["families"]["computed"]
+    ['time', 'bands', 'spectral', 'envelope']
+    >>> tmp.cleanup()
     """
-    tasks, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
+    inputs, user, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
     frames: dict[int, pd.DataFrame] = {}
-    metas = _run(tasks, report, jobs=jobs, scheduler=scheduler, progress=progress, read_options=read_options,
-                 options=options, checkpoint=checkpoint, keep=lambda i, df, key: frames.__setitem__(i, df))
-    order = _collect(tasks, metas, report)
-    feature_cols = _feature_order([metas[i] for i in order])
+    results = _run(inputs, user, report, jobs=jobs, scheduler=scheduler, progress=progress,
+                   read_options=read_options, options=options, checkpoint=checkpoint,
+                   keep=lambda i, df, key: frames.__setitem__(i, df))
+    order = _collect(inputs, results, report)
+    feature_cols = _feature_order(results, order)
     if order:
         parts = [frames[i] for i in order]
         for f in parts:
@@ -435,7 +577,7 @@ def feature_table(
         table = table[first + [c for c in feature_cols if c in table.columns]]
     else:
         table = _empty_table()
-    table.attrs = _table_attrs(metas, order, report)
+    table.attrs = _table_attrs(results, order, report)
     return table, report
 
 
@@ -457,14 +599,20 @@ def write_feature_table(
     """The table of :func:`feature_table`, written to one parquet file as it grows, on bounded memory.
 
     Each file's rows go to the checkpoint folder as they are computed (one
-    parquet file per recording, as :func:`feature_table`'s ``checkpoint``);
-    the parent keeps only what it reports (reasons, warnings, families,
-    column names).  At the end the parts are streamed, in input order, into
-    one parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row
-    group of whole files holding at least ``rows_per_row_group`` rows, under the union of their
-    columns (a column a file lacks is null there), written to a temporary
-    name and renamed into place.  The parent's memory so holds one row group,
-    whatever the number of files.  ``pandas.read_parquet(path)`` gives the
+    parquet file per recording, as :func:`feature_table`'s ``checkpoint``),
+    written by the worker that computed them (on a dask cluster, whose
+    workers may not see this folder, by the parent).  The parent keeps what
+    it reports (reasons, warnings, each file's families, one copy of each
+    set of column names) and a few bytes a file; a dataset's manifest is
+    kept as its table and the tasks are made from it as the workers take
+    them.  At the end the parts are streamed, in input order, into one
+    parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row group
+    of whole files holding at least ``rows_per_row_group`` rows, under the
+    union of their columns (a column a file lacks is null there), written to
+    a temporary name and renamed into place.  The parent's memory so holds
+    one row group, whatever the number of files: with the default groups
+    its peak stops growing once a group is full (8,192 one-window files;
+    ``bench/features_memory.py``).  ``pandas.read_parquet(path)`` gives the
     table :func:`feature_table` returns, ``attrs`` included.
 
     Parameters
@@ -489,6 +637,39 @@ def write_feature_table(
     Returns
     -------
     FeatureReport
+
+    Examples
+    --------
+    Two recordings of a second each, their windows of 0.5 s, written to one
+    parquet file; it reads back as the table :func:`feature_table` gives:
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> from planetvib.data import write_recording
+    >>> from planetvib.features import feature_table, write_feature_table
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> folder = Path(tmp.name)
+    >>> t = np.arange(4096) / 4096.0
+    >>> for i, a in enumerate([0.1, 0.3]):
+    ...     x = np.cos(2 * np.pi * 300.0 * t) + a * np.sin(2 * np.pi * 37.0 * t)
+    ...     _ = write_recording(folder / f"run{i}.mcap", samples=x[:, None], sample_rate=4096.0,
+    ...                         channels=["acc"], units=["m/s^2"], labels={})
+    >>> out = folder / "features.parquet"
+    >>> report = write_feature_table([folder], out, progress=False, window_s=0.5)
+    >>> report.n_ok, report.n_windows
+    (2, 4)
+    >>> table = pd.read_parquet(out)
+    >>> print(table[["window", "acc.rms"]].round(3).to_string())
+       window  acc.rms
+    0       0    0.711
+    1       1    0.711
+    2       0    0.738
+    3       1    0.738
+    >>> table.equals(feature_table([folder], progress=False, window_s=0.5)[0])
+    True
+    >>> tmp.cleanup()
     """
     import shutil
 
@@ -498,44 +679,57 @@ def write_feature_table(
         raise ConfigError("path", str(target), "a file in an existing folder", hint=f"create {folder} first")
     if isinstance(rows_per_row_group, bool) or not isinstance(rows_per_row_group, int) or rows_per_row_group < 1:
         raise ConfigError("rows_per_row_group", rows_per_row_group, "an integer >= 1")
-    tasks, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
+    inputs, user, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
     own = checkpoint is None
     parts = folder / f".{target.name}.parts-{os.getpid()}" if own else Path(os.fspath(checkpoint))
     parts.mkdir(exist_ok=True)
-    unkeyed: dict[int, str] = {}                       # a file that could not be stat'ed has no checkpoint key
-
     def keep(i, df, key):
         if key is None:                                # _run saved the keyed ones as its checkpoint
-            unkeyed[i] = f"unkeyed-{i}"
-            _save_part(parts, unkeyed[i], df, [])
+            _save_part(parts, f"unkeyed-{i}", df, [])
 
     try:
-        metas = _run(tasks, report, jobs=jobs, scheduler=scheduler, progress=progress, read_options=read_options,
-                     options=options, checkpoint=parts, keep=keep)
-        order = _collect(tasks, metas, report)
-        files = [parts / f"{metas[i].key or unkeyed[i]}.parquet" for i in order]
-        if files or write_empty:
-            _stream_parts(files, target, feature_cols=_feature_order([metas[i] for i in order]),
-                          attrs={**_table_attrs(metas, order, report), **dict(attrs or {})},
+        # local workers write their files' parts themselves: the parent never receives (or queues) rows
+        results = _run(inputs, user, report, jobs=jobs, scheduler=scheduler, progress=progress,
+                       read_options=read_options, options=options, checkpoint=parts, keep=keep,
+                       parts_by_worker=scheduler is None)
+        order = _collect(inputs, results, report)
+        if order or write_empty:
+            files = _Walk(lambda: (parts / f"{results.part_name(i)}.parquet" for i in order), len(order))
+            _stream_parts(files, target, feature_cols=_feature_order(results, order),
+                          attrs={**_table_attrs(results, order, report), **dict(attrs or {})},
                           rows_per_group=rows_per_row_group)
     finally:
         if own:
             shutil.rmtree(parts, ignore_errors=True)
         else:
-            for name in unkeyed.values():
-                (parts / f"{name}.parquet").unlink(missing_ok=True)
+            for q in parts.glob("unkeyed-*.parquet"):  # a file that could not be stat'ed has no checkpoint key
+                q.unlink(missing_ok=True)
     return report
 
 
-def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], attrs: dict,
-                  rows_per_group: int) -> None:
-    """Concatenate the part files into ``target`` a row group at a time, under the union of their columns."""
+class _Walk:
+    """An iterable that starts again at every ``iter()`` (``make()`` gives a fresh iterator), of ``n`` items."""
+
+    def __init__(self, make, n: int):
+        self.make, self.n = make, n
+
+    def __iter__(self):
+        return iter(self.make())
+
+    def __len__(self) -> int:
+        return self.n
+
+
+def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, rows_per_group: int) -> None:
+    """Concatenate the part files into ``target`` a row group at a time, under the union of their columns.
+
+    ``files`` is walked twice (the schemas, then the rows): a list, or a :class:`_Walk`."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     from planetvib._io import atomic_path
 
-    if not files:
+    if not len(files):
         table = _empty_table()
         table.attrs = attrs
         with atomic_path(target) as tmp:
@@ -549,36 +743,77 @@ def _stream_parts(files: list[Path], target: Path, *, feature_cols: list[str], a
             continue
         unified = sch if unified is None else pa.unify_schemas([unified, sch], promote_options="permissive")
         last = sch
-    names = [n for n in unified.names if n not in set(feature_cols)] + [n for n in feature_cols if n in unified.names]
-    schema = pa.schema([unified.field(n) for n in names], metadata=_attrs_metadata(attrs))
+    features = set(feature_cols)
+    names = [n for n in unified.names if n not in features] + [n for n in feature_cols if n in unified.names]
+    schema = pa.schema([unified.field(n) for n in names])
     with atomic_path(target) as tmp:
-        with pq.ParquetWriter(tmp, schema) as writer:
-            group, pending = None, []
+        with pq.ParquetWriter(tmp, schema.with_metadata(_attrs_metadata(attrs))) as writer:
+            group = _RowGroup()
             for f in files:
-                pending.append(_conform(pq.read_table(f), schema))
-                if len(pending) >= PARTS_PER_COMBINE:
-                    # many one-window tables cost far more than their values: one chunk per column instead
-                    group, pending = pa.concat_tables(([group] if group else []) + pending).combine_chunks(), []
-                if (len(group) if group else 0) + sum(len(t) for t in pending) >= rows_per_group:
-                    group, pending = pa.concat_tables(([group] if group else []) + pending), []
-                    writer.write_table(group, row_group_size=len(group))
-                    group = None
-            if group is not None or pending:
-                group = pa.concat_tables(([group] if group else []) + pending)
-                writer.write_table(group, row_group_size=len(group))
+                group.add(_conform(_read_part(f), schema))
+                if group.rows >= rows_per_group:
+                    writer.write_table(group.table(), row_group_size=group.rows)
+                    group = _RowGroup()
+            if group.rows:
+                writer.write_table(group.table(), row_group_size=group.rows)
+
+
+def _read_part(path: Path):
+    """A part file's table, without its metadata (one file of a few rows: no read-ahead, no threads, which made
+    reading it four times slower)."""
+    import pyarrow.parquet as pq
+
+    with pq.ParquetFile(path, pre_buffer=False) as pf:
+        return pf.read(use_threads=False).replace_schema_metadata()
+
+
+class _RowGroup:
+    """The rows of one row group, in order, as they are read, in few tables.
+
+    Every pyarrow table costs about 0.5-0.9 kB a column whatever its rows
+    (its arrays, buffers and statistics: a one-window part's ~700 columns
+    hold 0.85 MB for 5.5 kB of values), so the tables are merged as a binary
+    counter: the newest two while the older is no longer than the newer and
+    the two have at most :data:`ROWS_PER_CHUNK` rows.  The group then holds
+    about log2(ROWS_PER_CHUNK) small tables and chunks of ROWS_PER_CHUNK / 2
+    to ROWS_PER_CHUNK rows, and a merge copies at most that many rows.
+    """
+
+    def __init__(self):
+        self.tables: list = []           # oldest rows first
+        self.rows = 0
+
+    def add(self, table) -> None:
+        import pyarrow as pa
+
+        self.rows += len(table)
+        self.tables.append(table)
+        while (len(self.tables) >= 2 and len(self.tables[-2]) <= len(self.tables[-1])
+               and len(self.tables[-2]) + len(self.tables[-1]) <= ROWS_PER_CHUNK):
+            newer = self.tables.pop()
+            self.tables[-1] = pa.concat_tables([self.tables[-1], newer]).combine_chunks()
+
+    def table(self):
+        """The group's rows as one table (its chunks as they are; nothing copied)."""
+        import pyarrow as pa
+
+        return pa.concat_tables(self.tables)
 
 
 def _conform(table, schema):
     """``table`` with every column of ``schema``, in its order and types (nulls for the columns it lacks)."""
     import pyarrow as pa
 
+    if table.schema.equals(schema):
+        return table
     cols = []
     have = set(table.column_names)
     for f in schema:
-        if f.name in have:
-            cols.append(table.column(f.name).cast(f.type))
-        else:
+        if f.name not in have:
             cols.append(pa.nulls(len(table), type=f.type))
+            continue
+        col = table.column(f.name)
+        cols.append(col if col.type == f.type else col.cast(f.type))
     return pa.Table.from_arrays(cols, schema=schema)
 
 
@@ -587,8 +822,8 @@ def _empty_table() -> pd.DataFrame:
                          "t_start_s": pd.Series(dtype=np.float64)})
 
 
-def _plan(paths, *, labels, options, jobs, scheduler) -> tuple[list, "FeatureReport"]:
-    """Check the options, expand the inputs and match the user's labels: the tasks ``(file, labels)``."""
+def _plan(paths, *, labels, options, jobs, scheduler) -> tuple[_Inputs, list | None, "FeatureReport"]:
+    """Check the options, read the inputs and the user's labels: ``(inputs, user label rows, report)``."""
     bad = set(options) - {"kinematics", "window_revs", "window_s", "sidebands", "channels", "harmonics",
                           "bands_hz", "samples_per_rev"}
     if bad:
@@ -602,87 +837,137 @@ def _plan(paths, *, labels, options, jobs, scheduler) -> tuple[list, "FeatureRep
             raise ConfigError("scheduler", scheduler, "a dask.distributed scheduler address, with distributed "
                               "installed", hint="pip install 'planetvib[dask]'") from None
     user = _user_labels(labels)
-    items = _expand(paths)
-    report = FeatureReport(n_files=len(items))
-    tasks = []
-    used: set[str] = set()
-    for f, lab, reason in items:
-        if reason:
-            report.skipped.append((f, reason))
+    inputs = _Inputs(paths)
+    return inputs, user, FeatureReport(n_files=len(inputs))
+
+
+#: The states of an input in :class:`_Results`.
+_TODO, _SKIPPED_BY_MANIFEST, _OK, _FAILED = 0, 1, 2, 3
+
+
+class _Results:
+    """What the parent keeps of each input file's outcome, in arrays of a few bytes a file: never its rows (they
+    go to ``keep`` or the checkpoint), never its labels (they are in the inputs)."""
+
+    def __init__(self, n: int, *, keyed: bool):
+        self.keyed = keyed                             # with a checkpoint: each file has its key
+        self.state = bytearray(n)                      # _TODO ... _FAILED
+        self.rows = array.array("q", bytes(8 * n))     # rows of an _OK file
+        self.shape = array.array("l", bytes(array.array("l").itemsize * n))  # index into self.shapes
+        self.shapes: list[tuple[dict, tuple, tuple]] = []   # distinct (families, features, columns), first seen first
+        self._shape_ids: dict = {}
+        self._keys = bytearray(_KEY_BYTES * n if keyed else 0)
+        self._keyless: set[int] = set()
+        self.reasons: dict[int, str] = {}              # why an input failed
+        self.warnings: dict[int, list] = {}            # the warnings of an input that had any
+
+    def set_key(self, i: int, key: str | None) -> None:
+        if key is None:
+            self._keyless.add(i)
         else:
-            mine = _match(user, f, used)
-            if user is not None and not mine:
-                report.unlabelled.append(f)
-            tasks.append((f, {**lab, **mine}))
-    if user is not None:
-        report.unused_labels = [pat for pat, _ in user if pat not in used]
-    return tasks, report
+            self._keys[_KEY_BYTES * i:_KEY_BYTES * (i + 1)] = bytes.fromhex(key)
+
+    def key(self, i: int) -> str | None:
+        """The checkpoint key of input ``i`` (None without a checkpoint, or for a file that could not be stat'ed)."""
+        if not self.keyed or i in self._keyless:
+            return None
+        return self._keys[_KEY_BYTES * i:_KEY_BYTES * (i + 1)].hex()
+
+    def part_name(self, i: int) -> str:
+        """The name of input ``i``'s part file in the checkpoint folder: its key, else ``unkeyed-<i>``."""
+        return self.key(i) or f"unkeyed-{i}"
+
+    def record(self, i: int, rows, reason: str, ws) -> None:
+        """The outcome of input ``i``: the shape of its rows (a DataFrame or a :class:`_Saved`), or why it has
+        none (``rows`` None); its warnings."""
+        if ws:
+            self.warnings[i] = list(ws)
+        if rows is None:
+            self.state[i], self.reasons[i] = _FAILED, reason
+            return
+        saved = rows if isinstance(rows, _Saved) else _Saved.of(rows)
+        # one copy of each shape, however many files share it (a file's ~1,000 feature names are kept once)
+        sid = (json.dumps(saved.families, sort_keys=True, default=str), saved.features, saved.columns)
+        if sid not in self._shape_ids:
+            self._shape_ids[sid] = len(self.shapes)
+            self.shapes.append((saved.families, saved.features, saved.columns))
+        self.state[i], self.rows[i], self.shape[i] = _OK, saved.n_rows, self._shape_ids[sid]
 
 
-@dataclass
-class _Meta:
-    """What the parent keeps of one file's result: never its rows (they go to ``keep`` or the checkpoint)."""
-
-    reason: str
-    warnings: list
-    ok: bool = False
-    families: dict = field(default_factory=dict)
-    features: list = field(default_factory=list)
-    columns: list = field(default_factory=list)
-    n_rows: int = 0
-    key: str | None = None
-
-    @classmethod
-    def of(cls, df, reason, ws, key=None) -> "_Meta":
-        if df is None:
-            return cls(reason=reason, warnings=list(ws), key=key)
-        return cls(reason="", warnings=list(ws), ok=True, families=dict(df.attrs.get("families", {})),
-                   features=list(df.attrs.get("features", [])), columns=[str(c) for c in df.columns],
-                   n_rows=len(df), key=key)
+#: Bytes of a checkpoint key (:func:`_task_key`'s 24 hexadecimal digits).
+_KEY_BYTES = 12
 
 
-def _run(tasks, report, *, jobs, scheduler, progress, read_options, options, checkpoint, keep) -> list:
-    """Compute (or resume) every task; each file's rows go to ``keep(index, df, key)`` (``key`` its checkpoint
-    part's name, None when the file has none); returns a :class:`_Meta` each."""
+def _run(inputs, user, report, *, jobs, scheduler, progress, read_options, options, checkpoint, keep,
+         parts_by_worker=False) -> _Results:
+    """Compute (or resume) every input; each file's rows go to ``keep(index, df, key)`` (``key`` its checkpoint
+    part's name, None when the file has none), or, with ``parts_by_worker``, the worker writes them to the
+    checkpoint folder as :meth:`_Results.part_name` itself and ``keep`` never sees them."""
     from planetvib._executor import TaskFailure, run_tasks, say_estimate
 
     if jobs > 1 or scheduler is not None:
         warm_kernels()  # compile once here; the workers load the kernels from numba's cache
     read_options = dict(read_options or {})
-    metas: list = [None] * len(tasks)
     parts = Path(os.fspath(checkpoint)) if checkpoint is not None else None
-    keys = [_task_key(f, lab, options, read_options) if parts is not None else None for f, lab in tasks]
-    work = []
-    seen: dict = {}
-    for i, (f, lab) in enumerate(tasks):
-        done = _load_part(parts, keys[i]) if keys[i] is not None else None
-        if done is not None:
-            metas[i] = _share(_Meta.of(*done, key=keys[i]), seen)
-            keep(i, done[0], keys[i])
-            report.n_resumed += 1
-        else:
-            work.append((i, f, lab, options, read_options))
+    results = _Results(len(inputs), keyed=parts is not None)
+    n_work = _resume(inputs, user, report, results, parts=parts, options=options, read_options=read_options,
+                     keep=keep)
+    by_worker = parts_by_worker and parts is not None
+    # the tasks are made as the executor asks for them: never every file's labels at once
+    work = ((i, f, {**lab, **_match(user, f)}, options, read_options,
+             (str(parts), results.part_name(i), results.key(i) is not None) if by_worker else None)
+            for i, (f, lab, _) in enumerate(inputs) if results.state[i] == _TODO)
     first = []
-    if progress and len(work) >= ESTIMATE_FROM_FILES:
+    if progress and n_work >= ESTIMATE_FROM_FILES:
         # the first file in this process, timed: how long the rest will take, said before they start
         t0 = time.perf_counter()
-        first = [_guarded_one(work[0])]
+        first = [_guarded_one(next(work))]
         first_s = time.perf_counter() - t0
-        say_estimate(f"features: {len(work)} files to read", len(work) - 1, first_s,
+        say_estimate(f"features: {n_work} files to read", n_work - 1, first_s,
                      workers=None if scheduler else jobs, basis=f"the first took {first_s:.1f} s")
-        work = work[1:]
-    results = run_tasks(_one, work, jobs=jobs, scheduler=scheduler, progress=progress, desc="features", unit="file")
-    for task, res in itertools.chain(first, results):
+        n_work -= 1
+    done = run_tasks(_one, work, total=n_work, jobs=jobs, scheduler=scheduler, progress=progress, desc="features",
+                     unit="file")
+    for task, res in itertools.chain(first, done):
         i = task[0]
         if isinstance(res, TaskFailure):
             # not a PlanetvibError: a bug, reported with its type rather than lost
             res = (None, f"unexpected error (please report): {res.message}", [])
-        elif res[0] is not None and keys[i] is not None:
-            _save_part(parts, keys[i], res[0], res[2])
-        metas[i] = _share(_Meta.of(*res, key=keys[i]), seen)
-        if res[0] is not None:
-            keep(i, res[0], keys[i])
-    return metas
+        elif isinstance(res[0], pd.DataFrame) and results.key(i) is not None:
+            _save_part(parts, results.key(i), res[0], res[2])
+        results.record(i, *res)
+        if isinstance(res[0], pd.DataFrame):
+            keep(i, res[0], results.key(i))
+    return results
+
+
+def _resume(inputs, user, report, results, *, parts, options, read_options, keep) -> int:
+    """The first walk over the inputs: the manifest's skips and the user's labels reported, each file's
+    checkpoint key, the rows of an interrupted run read back; returns the number of files left to compute."""
+    used: set[str] = set()
+    n_work = 0
+    for i, (f, lab, reason) in enumerate(inputs):
+        if reason:
+            report.skipped.append((f, reason))
+            results.state[i] = _SKIPPED_BY_MANIFEST
+            continue
+        mine = _match(user, f, used)
+        if user is not None and not mine:
+            report.unlabelled.append(f)
+        key = None
+        if parts is not None:
+            key = _task_key(f, {**lab, **mine}, options, read_options)
+            results.set_key(i, key)
+        done = _load_part(parts, key) if key is not None else None
+        if done is None:
+            n_work += 1
+            continue
+        results.record(i, *done)
+        keep(i, done[0], key)
+        report.n_resumed += 1
+    if user is not None:
+        report.unused_labels = [pat for pat, _ in user if pat not in used]
+    return n_work
 
 
 def _guarded_one(task):
@@ -691,45 +976,40 @@ def _guarded_one(task):
     return guarded(_one, task)
 
 
-def _share(meta: "_Meta", seen: dict) -> "_Meta":
-    """One copy of each list of column names, however many files share it (the parent's memory per
-    file is then a few hundred bytes, not the ~1,000 names of a file's features)."""
-    for name in ("features", "columns"):
-        v = tuple(getattr(meta, name))
-        setattr(meta, name, seen.setdefault(v, v))
-    if meta.families:
-        key = json.dumps(meta.families, sort_keys=True, default=str)
-        meta.families = seen.setdefault(key, meta.families)
-    return meta
-
-
-def _collect(tasks, metas, report) -> list[int]:
+def _collect(inputs, results: _Results, report) -> array.array:
     """Fill the report from the results; the indices of the files with rows, in input order."""
-    order = []
-    for i, ((file, _), m) in enumerate(zip(tasks, metas)):
-        report.warnings += [(file, w) for w in m.warnings]
-        if not m.ok:
-            report.skipped.append((file, m.reason))
+    order = array.array("q")
+    for i, (file, _, _) in enumerate(inputs):
+        state = results.state[i]
+        if state == _SKIPPED_BY_MANIFEST:
+            continue
+        report.warnings += [(file, w) for w in results.warnings.get(i, ())]
+        if state != _OK:
+            report.skipped.append((file, results.reasons[i]))
             continue
         report.n_ok += 1
-        report.n_windows += m.n_rows
-        report.families[file] = m.families
+        report.n_windows += results.rows[i]
+        report.families[file] = results.shapes[results.shape[i]][0]
         order.append(i)
     return order
 
 
-def _feature_order(metas) -> list[str]:
+def _shapes_in_order(results: _Results, order) -> list[tuple[dict, tuple, tuple]]:
+    """The distinct shapes of the files with rows, in the order of their first file."""
+    return [results.shapes[k] for k in dict.fromkeys(results.shape[i] for i in order)]
+
+
+def _feature_order(results: _Results, order) -> list[str]:
     cols: dict[str, None] = {}
-    for m in metas:
-        cols.update(dict.fromkeys(m.features))
+    for _, features, _ in _shapes_in_order(results, order):
+        cols.update(dict.fromkeys(features))
     return list(cols)
 
 
-def _table_attrs(metas, order, report) -> dict:
+def _table_attrs(results: _Results, order, report) -> dict:
     computed: set[str] = set()
     skipped_any: dict[str, str] = {}
-    for i in order:
-        fams = metas[i].families
+    for fams, _, _ in _shapes_in_order(results, order):
         computed.update(fams.get("computed", []))
         for k, v in fams.get("skipped", {}).items():
             skipped_any.setdefault(k, v)
@@ -762,6 +1042,21 @@ def save_features(df: pd.DataFrame, path: str | os.PathLike) -> Path:
     ------
     ConfigError
         If ``df`` is not a DataFrame or the folder does not exist.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import pandas as pd
+    >>> from planetvib.features import save_features
+    >>> df = pd.DataFrame({"file": ["a.mcap", "a.mcap"], "window": [0, 1], "t_start_s": [0.0, 0.5],
+    ...                    "acc.rms": [0.711, 0.709]})
+    >>> df.attrs["families"] = {"computed": ["time"], "skipped": {}}
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = save_features(df, Path(tmp) / "features.parquet")
+    ...     back = pd.read_parquet(path)
+    >>> path.name, back.equals(df), back.attrs
+    ('features.parquet', True, {'families': {'computed': ['time'], 'skipped': {}}})
     """
     if not isinstance(df, pd.DataFrame):
         raise ConfigError("df", type(df).__name__, "a pandas DataFrame")
