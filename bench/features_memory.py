@@ -18,8 +18,8 @@ costs the same whatever ``N``); with ``--jobs 2`` it warms numba's cache
 (``--quiet``: no first file timed for an estimate) and the workers extract.
 Before any figure, one run on the source dataset warms numba's on-disk
 cache.  ``--group-rows K`` adds :func:`planetvib.features.write_feature_table`
-(the function the command calls, ``--jobs 1``) with row groups of ``K``
-rows, so that a group is full before the smallest ``N``; ``--table`` adds
+(the function the command calls, with the most ``--jobs``) with row groups
+of ``K`` rows, so that a group is full before the smallest ``N``; ``--table`` adds
 the in-memory :func:`planetvib.features.feature_table` and
 ``save_features`` (every row held until the one parquet file is written).
 
@@ -62,7 +62,7 @@ if mode == "table":
     rc = 0
 elif mode == "groups":
     from planetvib.features import write_feature_table
-    rep = write_feature_table([args[0]], args[1], progress=False, rows_per_row_group=int(args[2]))
+    rep = write_feature_table([args[0]], args[1], progress=False, rows_per_row_group=int(args[2]), jobs=int(args[3]))
     rc = 0
 else:
     from planetvib.cli.main import main
@@ -127,7 +127,7 @@ def plan(ds: Path, tmp: Path, n: int, jobs: list[int], group_rows: int | None, t
         runs.append((f"jobs {j}", "cli", ["features", str(ds), "-o", str(out), "--quiet", "--jobs", str(j)], out))
     if group_rows:
         out = tmp / f"g{n}.parquet"
-        runs.append((f"groups of {group_rows}", "groups", [str(ds), str(out), str(group_rows)], out))
+        runs.append((f"groups of {group_rows}", "groups", [str(ds), str(out), str(group_rows), str(max(jobs))], out))
     if table:
         out = tmp / f"t{n}.parquet"
         runs.append(("table", "table", [str(ds), str(out)], out))
@@ -143,8 +143,8 @@ def main(argv=None) -> int:
                     help="s of each recording (at least one 4-revolution window: 0.14 s at 400 rad/s)")
     ap.add_argument("--speed", type=float, default=400.0, help="nominal input speed of the runs, rad/s")
     ap.add_argument("--folder", help="where to build the datasets (default the system's temporary folder)")
-    ap.add_argument("--group-rows", type=int, help="also write_feature_table (jobs 1) with row groups of this many "
-                                                   "rows, so that a group is full before the smallest N")
+    ap.add_argument("--group-rows", type=int, help="also write_feature_table (the most --jobs) with row groups of "
+                                                   "this many rows, so that a group is full before the smallest N")
     ap.add_argument("--table", action="store_true", help="also the in-memory feature_table (jobs 1)")
     args = ap.parse_args(argv)
     counts = [int(x) for x in args.files.split(",")]

@@ -770,9 +770,9 @@ def _read_part(path: Path):
 class _RowGroup:
     """The rows of one row group, in order, as they are read, in few tables.
 
-    Every pyarrow table costs about 0.5-0.9 kB a column whatever its rows
-    (its arrays, buffers and statistics: a one-window part's ~700 columns
-    hold 0.85 MB for 5.5 kB of values), so the tables are merged as a binary
+    Every pyarrow table costs about 0.5-1.2 kB a column whatever its rows
+    (its arrays, buffers and statistics: a one-window part read back holds
+    0.85 MB for the 5.5 kB of its ~700 values), so the tables are merged as a binary
     counter: the newest two while the older is no longer than the newer and
     the two have at most :data:`ROWS_PER_CHUNK` rows.  The group then holds
     about log2(ROWS_PER_CHUNK) small tables and chunks of ROWS_PER_CHUNK / 2

@@ -1,0 +1,128 @@
+"""The feature stage's parent holds a few bytes a file, not the file's rows or labels (issue 18).
+
+The pieces ``write_feature_table`` keeps memory flat with, each checked
+against what it replaces: the manifest's rows turned into labels a slice at
+a time (the same values as the whole table's), the tasks taken from a
+generator as the executor needs them, a worker writing its file's part
+itself, a row group assembled from few tables; and, with the extraction
+stubbed out, the parent's Python memory over 300 and 3,000 files.
+"""
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
+import planetvib.features._table as T
+from planetvib._executor import run_tasks
+
+
+def _manifest(folder, n):
+    """A dataset folder of ``n`` runs (empty files: nothing reads them here), with an integer label that is
+    missing in one run (pandas reads that column as floats) and runs the manifest does not mark done."""
+    runs = folder / "runs"
+    runs.mkdir(parents=True)
+    for i in range(n):
+        (runs / f"r{i:05d}.mcap").touch()
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({"file": [f"runs/r{i:05d}.mcap" for i in range(n)],
+                             "status": ["failed" if i % 50 == 9 else "done" for i in range(n)],
+                             "error": ["diverged" if i % 50 == 9 else "" for i in range(n)],
+                             "seed": pa.array([None if i == 3 else i % 7 for i in range(n)], pa.int64()),
+                             "eccentricity_um": np.linspace(0.0, 80.0, n), "preset": ["paper_compound"] * n}),
+                   folder / "manifest.parquet")
+    return folder
+
+
+def test_a_manifest_read_a_slice_at_a_time_gives_the_whole_tables_labels(tmp_path, monkeypatch):
+    folder = _manifest(tmp_path / "ds", 25)
+    whole = [T._manifest_item(folder, row) for row in pd.read_parquet(folder / "manifest.parquet")
+             .to_dict(orient="records")]
+    monkeypatch.setattr(T, "MANIFEST_ROWS_PER_SLICE", 4)
+    items = list(T._Inputs([folder]))
+    assert items == whole and len(T._Inputs([folder])) == 25
+    assert [type(lab["seed"]) for _, lab, _ in items[:3]] == [float] * 3     # as the whole table gives them
+    assert "seed" not in items[3][1] and items[9][2] == "the manifest says status 'failed' (diverged)"
+    assert list(T._Inputs([folder])) == items                                # walked again, the same
+
+
+def test_the_executor_takes_a_generator_as_it_needs_it():
+    pulled = []
+
+    def tasks():
+        for i in range(5):
+            pulled.append(i)
+            yield i
+
+    done = run_tasks(abs, tasks(), total=5, progress=False)
+    first = next(done)
+    assert first == (0, 0) and pulled == [0]                                 # not listed first
+    assert [t for t, _ in done] == [1, 2, 3, 4]
+
+
+def _one_file(tmp_path):
+    from planetvib.data import write_recording
+
+    t = np.arange(4096) / 4096.0
+    x = np.cos(2 * np.pi * 300.0 * t) + 0.2 * np.sin(2 * np.pi * 37.0 * t)
+    return write_recording(tmp_path / "run.mcap", samples=x[:, None], sample_rate=4096.0, channels=["acc"],
+                           units=["m/s^2"], labels={"seed": 1})
+
+
+def test_a_worker_writes_its_files_part_and_sends_back_only_its_shape(tmp_path):
+    f = str(_one_file(tmp_path))
+    options = {"window_s": 0.5}
+    df, reason, ws = T._one((0, f, {}, options, {}, None))
+    saved, reason2, ws2 = T._one((0, f, {}, options, {}, (str(tmp_path / "parts"), "k0", True)))
+    assert isinstance(saved, T._Saved) and (reason2, ws2) == (reason, ws)
+    assert saved == T._Saved.of(df) and saved.n_rows == 2
+    back = pd.read_parquet(tmp_path / "parts" / "k0.parquet")
+    pd.testing.assert_frame_equal(back, df)
+    # a part that cannot be written: the rows come back, for the parent to save (and warn) as before
+    (tmp_path / "file").write_text("")
+    rows, _, _ = T._one((0, f, {}, options, {}, (str(tmp_path / "file"), "k0", True)))
+    assert isinstance(rows, pd.DataFrame)
+    pd.testing.assert_frame_equal(rows, df)
+
+
+def test_a_row_group_keeps_its_rows_in_order_in_few_tables(monkeypatch):
+    monkeypatch.setattr(T, "ROWS_PER_CHUNK", 64)
+    group, sizes = T._RowGroup(), [1] * 300 + [3, 5, 2, 200, 1, 1, 7] + [1] * 50
+    start = 0
+    for n in sizes:
+        group.add(pa.table({"i": np.arange(start, start + n), "x": np.arange(start, start + n) * 0.5}))
+        start += n
+        assert len(group.tables) <= group.rows / 32 + 2 * np.log2(64) + 2
+    table = group.table()
+    assert group.rows == start == len(table)
+    assert table.column("i").to_pylist() == list(range(start))
+    assert max(len(t) for t in group.tables) == 200                          # a big part stays as it is
+
+
+def _python_peak(tmp_path, n) -> float:
+    """write_feature_table's peak of Python memory over a dataset of ``n`` runs (extraction and parts stubbed)."""
+    folder = _manifest(tmp_path / f"ds{n}", n)
+    tracemalloc.start()
+    try:
+        report = T.write_feature_table([folder], tmp_path / f"f{n}.parquet", progress=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert report.n_ok == n - n // 50 and report.n_skipped == n // 50
+    return peak
+
+
+def test_the_parents_bookkeeping_is_a_few_hundred_bytes_a_file(tmp_path, monkeypatch):
+    shape = T._Saved(n_rows=1, families={"computed": ["time"], "skipped": {}}, features=("acc.rms",),
+                     columns=("file", "window", "t_start_s", "seed", "acc.rms"))
+    monkeypatch.setattr(T, "_one", lambda task: (shape, "", []))
+    monkeypatch.setattr(T, "_stream_parts", lambda files, target, **kw: None)
+    monkeypatch.setattr(T, "MANIFEST_ROWS_PER_SLICE", 100)    # a slice's dicts the same at both sizes
+    _python_peak(tmp_path / "warm", 2000)       # the interpreter's own tables (interned path parts) grown once
+    per_file = (_python_peak(tmp_path, 2000) - _python_peak(tmp_path, 200)) / 1800
+    # what stays is the report's (each file's name in its families, the skipped files): the lists of tasks,
+    # labels and results per file cost 1.8 kB a file before
+    assert per_file < 400, f"{per_file:.0f} bytes a file"
