@@ -38,8 +38,8 @@ __all__ = ["feature_table", "write_feature_table", "save_features", "FeatureRepo
 #: of ~1,000 float32 features), and the file's footer, which the writer keeps until it closes, has one
 #: entry per group and column (with 64 one-window files a group it grew by 26 MB per 1,000 files).
 ROWS_PER_ROW_GROUP = 8192
-#: Rows of the largest chunk a row group is assembled from (:class:`_RowGroup`): a merge of part tables copies at
-#: most this many rows (5.6 MB of ~700 float64 features) at once.
+#: Rows of a chunk of a row group as it is assembled (:class:`_RowGroup`): a block of the features' values
+#: (5.5 MB for ~700 float64 features), the most rows a merge of the other columns' tables copies at once.
 ROWS_PER_CHUNK = 1024
 #: A feature run of at least this many files to compute says first about how long it will take (with a progress
 #: bar), from the time of its first file.
@@ -748,12 +748,12 @@ def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, 
     schema = pa.schema([unified.field(n) for n in names])
     with atomic_path(target) as tmp:
         with pq.ParquetWriter(tmp, schema.with_metadata(_attrs_metadata(attrs))) as writer:
-            group = _RowGroup()
+            group = _RowGroup(schema)
             for f in files:
-                group.add(_conform(_read_part(f), schema))
+                group.add(_read_part(f))
                 if group.rows >= rows_per_group:
                     writer.write_table(group.table(), row_group_size=group.rows)
-                    group = _RowGroup()
+                    group = _RowGroup(schema)
             if group.rows:
                 writer.write_table(group.table(), row_group_size=group.rows)
 
@@ -768,25 +768,108 @@ def _read_part(path: Path):
 
 
 class _RowGroup:
-    """The rows of one row group, in order, as they are read, in few tables.
+    """The rows of one row group, in order, as they are read, at about the size of their values.
 
     Every pyarrow table costs about 0.5-1.2 kB a column whatever its rows
     (its arrays, buffers and statistics: a one-window part read back holds
-    0.85 MB for the 5.5 kB of its ~700 values), so the tables are merged as a binary
-    counter: the newest two while the older is no longer than the newer and
-    the two have at most :data:`ROWS_PER_CHUNK` rows.  The group then holds
-    about log2(ROWS_PER_CHUNK) small tables and chunks of ROWS_PER_CHUNK / 2
-    to ROWS_PER_CHUNK rows, and a merge copies at most that many rows.
+    0.85 MB for the 5.5 kB of its ~700 values), so the parts are not kept as
+    tables: their float64 columns (the features) are copied into blocks of
+    :data:`ROWS_PER_CHUNK` rows, one contiguous numpy row per column (a
+    boolean mask beside it once a value is null), which become the group's
+    arrays without a copy; the few other columns (file, labels, version) are
+    kept as tables merged by :class:`_Tables`.
     """
+
+    def __init__(self, schema):
+        import pyarrow as pa
+
+        self.schema = schema
+        self.dense = {f.name: k for k, f in enumerate(f for f in schema if f.type == pa.float64())}
+        self.other_schema = pa.schema([f for f in schema if f.name not in self.dense])
+        self.blocks: list[_Block] = []
+        self.others = _Tables()
+        self.rows = 0
+
+    def add(self, part) -> None:
+        """Append the rows of a part file's table (any columns of the schema, in any order and castable types)."""
+        n = len(part)
+        self.others.add(_conform(part.select([c for c in part.column_names if c not in self.dense]),
+                                 self.other_schema))
+        cols = [(self.dense[name], part.column(j)) for j, name in enumerate(part.column_names) if name in self.dense]
+        missing = sorted(set(self.dense.values()) - {k for k, _ in cols})
+        start = 0
+        while start < n:
+            if not self.blocks or self.blocks[-1].used == ROWS_PER_CHUNK:
+                self.blocks.append(_Block(len(self.dense)))
+            start += self.blocks[-1].fill(cols, missing, start, n - start)
+        self.rows += n
+
+    def table(self):
+        """The group's rows as one table, in the schema's columns (the blocks' values not copied)."""
+        import pyarrow as pa
+
+        others = self.others.table()
+        tables, start = [], 0
+        for block in self.blocks:
+            rows = others.slice(start, block.used)
+            cols = [rows.column(f.name) if f.name not in self.dense else block.array(self.dense[f.name])
+                    for f in self.schema]
+            tables.append(pa.Table.from_arrays(cols, schema=self.schema))
+            start += block.used
+        return pa.concat_tables(tables)
+
+
+class _Block:
+    """:data:`ROWS_PER_CHUNK` rows of a row group's float64 columns: ``values[k]`` is column ``k``'s row."""
+
+    def __init__(self, n_columns: int):
+        self.values = np.empty((n_columns, ROWS_PER_CHUNK))
+        self.mask = None                 # (n_columns, ROWS_PER_CHUNK) bool, True where null; once there is one
+        self.used = 0
+
+    def fill(self, cols, missing, start: int, n: int) -> int:
+        """Copy rows ``start:start + n`` of ``cols`` (``(k, ChunkedArray)``) in, as many as fit; ``missing``:
+        the columns the part lacks (null).  Returns the rows copied."""
+        import pyarrow as pa
+
+        take = min(n, ROWS_PER_CHUNK - self.used)
+        at = slice(self.used, self.used + take)
+        for k, col in cols:
+            col = col.slice(start, take)
+            if col.type != pa.float64():
+                col = col.cast(pa.float64())
+            self.values[k, at] = col.to_numpy()
+            if col.null_count:
+                self._nulls()[k, at] = col.is_null().to_numpy()
+        if missing:
+            self._nulls()[missing, at] = True
+        self.used += take
+        return take
+
+    def _nulls(self):
+        if self.mask is None:
+            self.mask = np.zeros(self.values.shape, dtype=bool)
+        return self.mask
+
+    def array(self, k: int):
+        """Column ``k``'s rows as a pyarrow array on the block's memory."""
+        import pyarrow as pa
+
+        mask = self.mask[k, :self.used] if self.mask is not None else None
+        return pa.array(self.values[k, :self.used], mask=mask if mask is not None and mask.any() else None)
+
+
+class _Tables:
+    """Small tables of the same schema, in order, in few tables: the newest two are merged while the older is
+    no longer than the newer and the two have at most :data:`ROWS_PER_CHUNK` rows (a binary counter), so that
+    there are about log2(ROWS_PER_CHUNK) small tables and chunks of ROWS_PER_CHUNK / 2 to ROWS_PER_CHUNK rows."""
 
     def __init__(self):
         self.tables: list = []           # oldest rows first
-        self.rows = 0
 
     def add(self, table) -> None:
         import pyarrow as pa
 
-        self.rows += len(table)
         self.tables.append(table)
         while (len(self.tables) >= 2 and len(self.tables[-2]) <= len(self.tables[-1])
                and len(self.tables[-2]) + len(self.tables[-1]) <= ROWS_PER_CHUNK):
@@ -794,7 +877,7 @@ class _RowGroup:
             self.tables[-1] = pa.concat_tables([self.tables[-1], newer]).combine_chunks()
 
     def table(self):
-        """The group's rows as one table (its chunks as they are; nothing copied)."""
+        """The rows as one table (its chunks as they are; nothing copied)."""
         import pyarrow as pa
 
         return pa.concat_tables(self.tables)

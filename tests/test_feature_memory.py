@@ -88,18 +88,46 @@ def test_a_worker_writes_its_files_part_and_sends_back_only_its_shape(tmp_path):
     pd.testing.assert_frame_equal(rows, df)
 
 
-def test_a_row_group_keeps_its_rows_in_order_in_few_tables(monkeypatch):
+def test_a_row_group_is_the_concatenation_of_its_parts(monkeypatch):
+    """Its features' values in blocks, the other columns in few tables: the same table as the parts, conformed
+    and concatenated (nulls where a part lacks a column or has one, NaN kept a value, an integer cast)."""
     monkeypatch.setattr(T, "ROWS_PER_CHUNK", 64)
-    group, sizes = T._RowGroup(), [1] * 300 + [3, 5, 2, 200, 1, 1, 7] + [1] * 50
-    start = 0
-    for n in sizes:
-        group.add(pa.table({"i": np.arange(start, start + n), "x": np.arange(start, start + n) * 0.5}))
+    schema = pa.schema([("file", pa.string()), ("window", pa.int64()), ("a", pa.float64()), ("b", pa.float64())])
+    rng = np.random.default_rng(0)
+    parts, start = [], 0
+    for n in [1] * 150 + [3, 5, 200, 2, 1, 7, 64] + [1] * 30:
+        cols = {"file": [f"f{start}"] * n, "window": np.arange(n), "a": rng.normal(size=n)}
+        if start % 3:
+            cols["b"] = np.where(np.arange(n) % 4 == 1, np.nan, rng.normal(size=n))
+        if start % 7 == 0:
+            cols["a"] = pa.array(np.arange(n))                                       # an integer column there
+        if start % 11 == 0:
+            cols["a"] = pa.array([None] + list(rng.normal(size=n - 1)), pa.float64())  # a null in a column
+        parts.append(pa.table(cols))
         start += n
-        assert len(group.tables) <= group.rows / 32 + 2 * np.log2(64) + 2
-    table = group.table()
-    assert group.rows == start == len(table)
-    assert table.column("i").to_pylist() == list(range(start))
-    assert max(len(t) for t in group.tables) == 200                          # a big part stays as it is
+    group = T._RowGroup(schema)
+    for t in parts:
+        group.add(t)
+    want = pa.concat_tables([T._conform(t, schema) for t in parts])
+    got = group.table()
+    assert group.rows == start == len(got) and got.schema == schema
+    pd.testing.assert_frame_equal(got.to_pandas(), want.to_pandas())                # NaN equal to NaN
+    for name in ("a", "b"):
+        assert got.column(name).is_null().equals(want.column(name).is_null())
+    assert got.column("a").null_count > 0 and got.column("b").null_count > 0
+    assert np.isnan(got.column("b").to_numpy()).sum() > got.column("b").null_count  # NaN values, not nulls
+    assert len(group.blocks) == -(-start // 64) and len(group.others.tables) <= 2 * np.log2(64) + 2
+
+
+def test_a_few_tables_keep_their_rows_in_order(monkeypatch):
+    monkeypatch.setattr(T, "ROWS_PER_CHUNK", 64)
+    tables, start = T._Tables(), 0
+    for n in [1] * 300 + [3, 5, 2, 200, 1, 1, 7] + [1] * 50:
+        tables.add(pa.table({"i": np.arange(start, start + n)}))
+        start += n
+        assert len(tables.tables) <= start / 32 + 2 * np.log2(64) + 2
+    assert tables.table().column("i").to_pylist() == list(range(start))
+    assert max(len(t) for t in tables.tables) == 200                          # a big part stays as it is
 
 
 def _python_peak(tmp_path, n) -> float:
