@@ -4,18 +4,39 @@
 planetvib, loads the model and computes the features, with numba's on-disk cache already warm (one run
 first, not counted) and the OS file cache warm.  "Warm" is the same file scored in a process that has
 already loaded the model and scored once: ``TrainedModel.score_files([FILE])`` (its features and the
-verdict).  Both are measured in the same run; each figure is the median of ``--runs`` runs, the cold one
+verdict), and ``score_table`` of its feature table (the verdict alone).  Both are measured in the same run; each figure is the median of ``--runs`` runs, the cold one
 as wall time and as the CPU time of the child process (user + system: less disturbed by other work on a
 shared machine than the wall time).
 
-Run: ``python bench/cold_score.py --model demo/model.skops [FILE] [--runs 5] [--profile]``.  Without FILE a
-10 s recording is simulated (``planetvib simulate --duration 10``) into a temporary folder.  ``--profile``
-adds, for one more cold run each, the import times (``python -X importtime``: the largest top-level
-imports, cumulative) and the slowest functions of ``cProfile``.  Last line
-``cold_s=<a> cold_cpu_s=<b> warm_s=<c>``.
+Run: ``python bench/cold_score.py --model demo/model.skops [FILE] [--runs 5] [--profile] [--as-is]``.
+Without FILE a 10 s recording is simulated (``planetvib simulate --duration 10``) into a temporary
+folder.  The cold runs get Python's bytecode cache (an installed planetvib has its ``.pyc`` files; in an
+environment with ``PYTHONDONTWRITEBYTECODE`` every run would compile planetvib's modules again), kept
+in a folder of its own; ``--as-is`` runs them in the environment as it is.  ``--profile`` adds, for one
+more cold run each, the largest imports (``python -X importtime``, cumulative) and the slowest functions
+of ``cProfile``.  Last line ``cold_s=<a> cold_cpu_s=<b> warm_s=<c> warm_table_s=<d>``.
 
-Measured (AMD EPYC, 2 cores shared with other work; the demo's model, ``planetvib demo``, and a 10 s
-``planetvib simulate`` recording): see the report of issue 18 and docs/design.md, section 4.
+Measured (issue 18; AMD EPYC, 2 cores shared with up to five other jobs, load 1.5 to 3; the demo's
+model, 647 features, and a 10 s ``planetvib simulate`` recording; cold, bytecode cached, median of 5 to 7
+runs interleaved with the code before the change, the fastest run in brackets; two sessions, then
+the first one's runs that compiled planetvib's modules each time)::
+
+                      session 1     session 2     compiling
+    before (208706a)  5.3 s (4.5)   6.1 s (5.0)   5.1 s (4.6)
+    after             2.9 s (2.8)   4.0 s (3.3)   3.1 s (2.9)
+    warm, in-process: score_files 0.24 s (its features 0.18 s of it), score_table of the table 0.06 s
+
+What each change took off (the same machine, s): the interpreter's exit, whose garbage collections
+went over some 210 000 objects, 0.8-1.2 -> 0.1 (``gc.freeze`` at exit, ``cli/_score.py``); ``import
+skops.io``, which imported every module of scikit-learn to list its estimators, 0.7-1.7 -> 0.3-0.7
+(``detect/_files.skops_io``); the features with one BLAS thread instead of two waiting for each other,
+0.7-2.9 -> 0.5 (``TrainedModel.feature_table``); skops' audit made once instead of twice, 0.1-0.2; the
+lazy ``planetvib.detect`` (PEP 562) and the learners imported in their factories: not measurable (the
+modules scoring needs, scikit-learn's base, model selection and linear models, bring most of the rest).
+What remains, idle to loaded: numpy and pandas 0.35-0.5, SciPy's statistics imported by scikit-learn
+0.55-0.9 (its docstrings are rewritten at import), scikit-learn and the detect modules 0.15-0.3, skops
+0.2-0.5 (its default list of SciPy ufuncs searches every loaded module for each), the model's
+construction 0.4-0.6, the features 0.5-0.8 (numba's cached kernels, some 0.25 of it), the verdict 0.05-0.1.
 """
 from __future__ import annotations
 
