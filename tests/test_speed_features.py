@@ -72,7 +72,7 @@ def angle_times(marks: np.ndarray, speed: float, ramp: float = 0.0) -> np.ndarra
 
 
 def tacho(t, speed, ramp=0.0, shape="square"):
-    """Once per input revolution (DESIGN.md, "Sensor"): a square pulse, 5 % duty, 0/5 V, whose edges are timed
+    """Once per input revolution (docs/design.md, §3.12 "Sensor"): a square pulse, 5 % duty, 0/5 V, whose edges are timed
     to half a sample; or a magnetic pickup's sine, whose upward zero crossings linear interpolation times to
     1e-9 s (so that the order tracking adds no phase jitter to the mesh lines and a test sees the twins)."""
     th = input_angle(t, speed, ramp)
