@@ -250,7 +250,7 @@ def per_file(y, proba, groups) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """File-level verdicts from window probabilities, as ``planetvib score`` gives them.
 
     A file's (group's) verdict is the class of the highest mean window
-    probability (:meth:`planetvib.detect.TrainedModel.score_files`); its true
+    probability (:meth:`planetvib.detect.TrainedModel.score_table`); its true
     class is the most common one of its windows.  Returns ``(group_ids,
     y_true, y_pred)``, one entry per group, in sorted group order.
     """

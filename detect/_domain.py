@@ -77,7 +77,7 @@ left a file in domain.
   speed (``speed_rad_s`` as the reader was given it, else the recording's
   label of that name) disagree, when its kinematic labels give another
   mesh order, or, when its signals are given
-  (``score_files(..., read_options=)``), when the mesh line and its
+  (``score_table(..., read_options=)`` or ``score_files(paths)``), when the mesh line and its
   sidebands do not sit in its spectrum where the model's kinematics and the
   file's speed put them (:func:`mesh_line_check`).  The tolerances and their
   grounds are stated beside the constants below.
@@ -1020,7 +1020,7 @@ def _mesh_rule(kin: dict, measured, stated, d1: dict, signal, sidebands) -> tupl
         speed, source = _median(measured), "the file's input.speed_rad_s"
     if signal is None or isinstance(signal, str) or speed is None:
         why = (signal if isinstance(signal, str) else "the file's rows give no speed" if speed is None else
-               "score_files was given the features only (pass read_options=, the options the features were "
+               "score_table was given the features only (pass read_options=, the options the features were "
                "read with, or recordings=)")
         return None, f"mesh line not checked: {why}", {}
     x, fs, channels = signal

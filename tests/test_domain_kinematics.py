@@ -143,7 +143,7 @@ def test_the_same_recording_at_its_true_rate_stays_in_domain(sim_model, held_out
     # without the signals the mesh line is not checked, and the verdict's notes say so
     r = _score(sim_model, held_out["tacho" if tacho else "no_tacho"], 1.0, tacho=tacho, signals=False)
     assert r["in_domain"] is True
-    assert any(n.startswith("mesh line not checked: score_files was given the features only") for n in
+    assert any(n.startswith("mesh line not checked: score_table was given the features only") for n in
                r["domain"]["notes"])
 
 
