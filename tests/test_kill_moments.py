@@ -291,8 +291,11 @@ def test_train_killed_at_six_moments_keeps_a_whole_model(tmp_path, table):
         landed += _kill_at("train", cmd, moment())
         now = (_sha(model), _sha(card))
         if now != pair:
-            # replaced: by a complete model with its matching card (from_file checks the checksum)
-            assert now[0] != pair[0] and now[1] != pair[1], f"after the kill at '{name}': one of the pair replaced"
+            # replaced: by a complete model with its matching card.  A retrain may write a model
+            # byte-identical to the last (training is deterministic, and the zip's times have a
+            # 2 s resolution) beside a new card (its own time): the pair must match, not both change
+            assert json.loads(card.read_text())["model_sha256"] == now[0], \
+                f"after the kill at '{name}': the card does not describe the model beside it"
             assert TrainedModel.from_file(model).classes == ["none", "mild", "moderate", "severe"], name
         elif model.read_bytes() != b"previous model":
             TrainedModel.from_file(model)
