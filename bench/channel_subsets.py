@@ -26,6 +26,17 @@ Measured (2026-12-18, 288 runs: 9 levels, 121 and 378 rad/s, 16 seeds,
 | tan0 | 0.838 (0.852) | 0.825 (0.823) | 5.38 µm |
 | encoders | 0.756 (0.745) | 0.792 (0.826) | 4.66 µm |
 
+Measured again (2026-12-25, after the positioned channels' single anti-alias pass, 208706a), on
+ds16a (base seed 0) / ds16b (``--base-seed 1``), windows (file verdicts):
+
+| channels | 121 rad/s | 378 rad/s | MAE |
+| --- | --- | --- | --- |
+| all: rigid + tan0 + rad0 + encoders | 0.961 (0.979) / 0.967 (0.990) | 0.980 (0.984) / 0.985 (1.000) | 2.25 / 2.05 µm |
+| ring2 alpha_z, ax, ay + encoders | 0.960 (0.982) / 0.956 (0.971) | 0.978 (0.984) / 0.976 (0.977) | 2.53 / 2.30 µm |
+| tan0 + rad0 + encoders | 0.972 (0.979) / 0.965 (0.990) | 0.983 (0.984) / 0.990 (0.992) | 2.28 / 2.08 µm |
+| tan0 + encoders | 0.967 (0.974) / 0.960 (0.977) | 0.963 (0.974) / 0.988 (1.000) | 2.31 / 2.21 µm |
+| encoders | 0.751 (0.750) / 0.730 (0.753) | 0.789 (0.812) / 0.834 (0.849) | 4.62 / 4.58 µm |
+
 Nothing here is timed.
 """
 from __future__ import annotations
