@@ -325,11 +325,21 @@ class _Inputs:
 
 
 def _read_manifest(manifest: Path) -> pd.DataFrame:
-    """A dataset folder's manifest table (RecordingError if it is unreadable or has no ``file`` column)."""
+    """A dataset folder's manifest table (RecordingError if it is unreadable or has no ``file`` column).
+
+    Read through the system allocator: pyarrow's default (mimalloc) kept
+    the memory of decoding its text columns, 18 MB for a manifest of 5,000
+    runs (4 MB so), for the rest of the process."""
+    import pyarrow as pa
+
+    pool = pa.default_memory_pool()
+    pa.set_memory_pool(pa.system_memory_pool())
     try:
         table = pd.read_parquet(manifest)
     except Exception as exc:  # pyarrow raises several types for a damaged file
         raise RecordingError(manifest, f"unreadable dataset manifest: {exc}") from None
+    finally:
+        pa.set_memory_pool(pool)
     if "file" not in table.columns:
         raise RecordingError(manifest, "the manifest has no 'file' column")
     return table
