@@ -140,9 +140,11 @@ def _score_fresh(folder: Path, tm, model_path: Path, df, *, quick: bool, progres
     from planetvib.features import feature_table
     from planetvib.sim import Scenario, in_phase_share, planet_arrays, simulate
 
+    # its phases drawn from its seed, as the training runs' are: a run of fixed phases near the pure in-phase
+    # pattern (17, 140, 260, 33, 190, 300 degrees until issue 18) is rarer than any of the 54 training runs,
+    # and the domain check rightly called it out of domain (its fm4 and envelope kurtosis above their range)
     fresh = Scenario(speed_rad_s=DEMO_FRESH_SPEED, eccentricity_um=50.0, duration_s=10.0 if not quick else 1.0,
-                     snr_db=20.0, seed=424242,
-                     planet_phase_deg=(17.0, 140.0, 260.0, 33.0, 190.0, 300.0))
+                     snr_db=20.0, seed=424242)
     log(f"[5/5] simulating a fresh recording the detector never saw ({fresh.eccentricity_um:g} µm, "
         f"{fresh.speed_rad_s:g} rad/s, its own seed and phases) and scoring it")
     sim = simulate(fresh, progress=progress)

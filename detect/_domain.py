@@ -645,15 +645,41 @@ MESH_SCALES = (0.5, 2.0)
 #: Lines are counted below this fraction of the Nyquist frequency (the order tracker's passband edge,
 #: features/FEATURES.md, "The order tracker's passband").
 MESH_PASSBAND = 0.9
-#: Where the kinematics put it, the pattern must match the spectrum at least this fraction as well as at
-#: the scale that fits best (the match: the lines' amplitudes weighted by their training amplitudes).  An
-#: assumption, set between what the design runs gave: the paper preset's ring2.tan0 at 121 rad/s, 0 and
-#: 40 µm, 1 s runs (a model on 4 seeds of 0, 40, 80 µm) read at the right rate 0.96-0.99, at 0.95 times
-#: the rate 0.41-0.61, at 0.9 times 0.07-0.36, at 0.8 times 0.00-0.15, at 0.5, 1.25 and 2 times at most
-#: 0.12; the 0.5 s run of ``tests/test_domain_kinematics.py`` 0.86 at the right rate, 0.05 at 0.8 times.
-#: So a rate (or a speed) wrong by 10 % or more is refused, one wrong by 5 % may pass: the range and
-#: family rules remain for it.
+#: The pattern holds the first this many mesh harmonics, each with the first harmonic's sidebands and
+#: weights (amplitude and phase modulation by the carrier and the planets repeat around every harmonic,
+#: McFadden & Smith 1985).  With the first harmonic alone, a pattern scaled by two fitted the second
+#: harmonic (stronger than the first on the paper preset's ring 2 between some 110 and 250 rad/s) better
+#: than the first fitted itself; with three, a scale of two or a half matches only one harmonic in two
+#: and half the sidebands.  Harmonics above :data:`MESH_PASSBAND` at a scale tried are left out there.
+MESH_HARMONICS = 3
+#: Each channel's amplitude spectrum is divided by its running median over this many carrier orders
+#: (its floor: the structural resonances and the noise), so that a line counts by how far it stands out
+#: of its neighbourhood, not by the resonance it sits on.  Eight orders hold some 60 bins of
+#: :data:`MESH_SEGMENT_REVS`-revolution segments, against the few bins of a line's Hann main lobe and
+#: resonances hundreds of hertz wide (an assumption; ``bench/mesh_line_check.py`` with 4 and 16 orders
+#: gave the same verdicts at the right rate and at 0.8-1.25 times it, one or two runs apart at 0.5 and 2).
+MESH_FLOOR_ORDERS = 8
+#: A line counts at most this many times its floor: one mesh harmonic on a structural resonance (tens
+#: of times its floor on the simulated ring) must not outweigh the pattern, else a scale that puts any
+#: one line on it fits best (``tests/test_domain_kinematics.py``'s run read at 0.8 times its rate was
+#: "found" at 1.87 times, the seventh harmonic, without the cap).  An assumption: 5, 10 and 20 gave the
+#: same verdicts in ``bench/mesh_line_check.py``; 10 put the found scale of that run where it is (0.80).
+MESH_LINE_CAP = 10.0
+#: The pattern's match at a scale is the weighted mean of the whitened amplitudes at its lines; the
+#: spectrum's typical match (the median over the scales tried) is its floor.  Above the floor, the
+#: pattern where the kinematics put it must match at least this fraction as well as at the scale that
+#: fits best.  An assumption, set between what ``bench/mesh_line_check.py`` measured (the paper preset's
+#: ring 2 channels at 110-390 rad/s, 0 and 40 µm, 1 s at 20 dB, the weights of their own features): at
+#: the right rate 0.77-1.00, at 0.95, 0.9, 0.8 and 1.25 times the rate at most 0.27, at 2 times at most
+#: 0.47; at 0.5 times 0.29-0.96 (read at half its rate, a recording shows its second harmonic where the
+#: first is expected, with every other sideband: the check cannot tell these apart; the speed agreement
+#: and the feature ranges remain for it).
 MESH_MATCH_FRAC = 0.5
+#: The best-fitting scale's match must be at least this many times the floor for the check to say
+#: anything: else no mesh pattern stands out of the spectrum (a recording too short or too noisy, or of
+#: another machine) and the rule is not checked.  An assumption: the measured runs gave 2.2-7.7 times at
+#: the right rate, Gaussian white noise of 1 and 10 s 1.02-1.10 times.
+MESH_MIN_PROMINENCE = 1.5
 #: Distinct gear sets a model's kinematics record at most (the most frequent, by training rows).
 MAX_KINEMATIC_SETS = 12
 _PLANET_LABEL = re.compile(r"^planet_(?P<name>.+)_hz$")
@@ -773,15 +799,20 @@ def kinematics_card(kin: dict | None) -> dict:
             "labels": (f"a file's labels mesh_hz and speed_rad_s give the model's mesh periods per input "
                        f"revolution within {KINEMATIC_LABEL_TOLERANCE:g} (relative): else another gear set"),
             "mesh_line": (f"given the signals, the first mesh harmonic and its sidebands (the mesh family's lines, "
-                          "weighted by their training amplitudes) at the file's speed: Welch amplitude spectrum "
-                          f"of {MESH_SEGMENT_REVS:g}-carrier-revolution Hann segments, each line read as the "
+                          f"weighted by their training amplitudes, repeated around the first {MESH_HARMONICS} "
+                          "harmonics) at the file's speed: Welch amplitude spectrum "
+                          f"of {MESH_SEGMENT_REVS:g}-carrier-revolution Hann segments, divided by its running "
+                          f"median over {MESH_FLOOR_ORDERS:g} carrier orders and capped at {MESH_LINE_CAP:g}, each line read as the "
                           "largest bin within 1 bin (plus the speed spread) of it; the pattern tried at scales "
                           f"{MESH_SCALES[0]:g}-{MESH_SCALES[1]:g} below {MESH_PASSBAND:g} of the Nyquist "
-                          f"frequency; where the kinematics put it, it must match at least {MESH_MATCH_FRAC:.0%} "
-                          "as well as at the best-fitting scale, or that scale must lie within the tolerance"),
+                          f"frequency; not checked unless its best match is {MESH_MIN_PROMINENCE:g} times the "
+                          "median match over the scales; where the kinematics put it, it must match, above that "
+                          f"median, at least {MESH_MATCH_FRAC:.0%} as well as at the best-fitting scale, or that "
+                          "scale must lie within the tolerance"),
         },
         "speed_agreement_tolerance": SPEED_AGREEMENT, "label_tolerance": KINEMATIC_LABEL_TOLERANCE,
-        "mesh_match_frac": MESH_MATCH_FRAC, "mesh_scales": list(MESH_SCALES),
+        "mesh_match_frac": MESH_MATCH_FRAC, "mesh_scales": list(MESH_SCALES), "mesh_harmonics": MESH_HARMONICS,
+        "mesh_floor_orders": MESH_FLOOR_ORDERS, "mesh_line_cap": MESH_LINE_CAP, "mesh_min_prominence": MESH_MIN_PROMINENCE,
     }
 
 
@@ -822,32 +853,40 @@ def _pattern(kset: dict, sidebands: int, weights: dict | None) -> tuple[np.ndarr
 
 
 def _pattern_match(A: np.ndarray, df: float, lines: np.ndarray, w: np.ndarray, tol_bins: int, s_lo: float,
-                   s_hi: float):
-    """The scales tried (1 among them) and how well the scaled lines match the amplitude spectrum ``A``."""
+                   s_hi: float, top: float):
+    """The scales tried (1 among them) and how well the scaled lines match the whitened amplitude spectrum
+    ``A``: per scale the weighted mean of ``A`` at the lines below ``top`` Hz (each read as the largest bin
+    within ``tol_bins`` of it)."""
     from scipy.ndimage import maximum_filter1d
 
     A3 = maximum_filter1d(A, size=2 * tol_bins + 1, mode="constant")
     n_s = int(math.ceil(math.log(s_hi / s_lo) / math.log1p(0.5 * df / lines.max()))) + 1
     scales = np.unique(np.append(np.geomspace(s_lo, s_hi, n_s), 1.0))
-    idx = np.clip(np.rint(np.outer(scales, lines) / df).astype(np.int64), 0, len(A3) - 1)
-    return scales, A3[idx] @ w
+    F = np.outer(scales, lines)
+    W = np.where(F <= top, w, 0.0)
+    idx = np.clip(np.rint(F / df).astype(np.int64), 0, len(A3) - 1)
+    wsum = W.sum(axis=1)
+    return scales, np.where(wsum > 0, (A3[idx] * W).sum(axis=1) / np.where(wsum > 0, wsum, 1.0), 0.0)
 
 
 def mesh_line_check(kset: dict, x, fs: float, speed_rad_s: float, *, sidebands: int = vocab.DEFAULT_SIDEBANDS,
                     spread: float = 0.0, weights: dict | None = None) -> dict:
     """Whether the mesh line sits in a recording's spectrum where the kinematics ``kset`` put it.
 
-    The expected mesh frequency is ``mesh_per_input_rev * speed_rad_s / 2 pi``.  The pattern of the
-    first mesh harmonic and its sidebands (the mesh family's lines, weighted by their typical training
-    amplitudes ``weights``: so that a sideband stronger than the mesh line, as a planetary set's ring
-    often shows, McFadden & Smith 1985, is expected as such) is scaled by every factor of
-    :data:`MESH_SCALES` and matched with the amplitude spectrum of the channels (each normalised to its
-    power in the band searched): the sum of the weights times the amplitudes at the scaled lines.  The
-    best-matching scale gives the frequency where the mesh line is *found*.  In place when the pattern
-    where expected matches at least :data:`MESH_MATCH_FRAC` as well, or the best scale is within the
-    tolerance (1 bin of the spectrum plus the speed ``spread``, relative, times the frequency).  Only
-    the first harmonic: higher ones meet structural resonances (the simulated ring's near 5 times the
-    mesh frequency) that a scaled pattern would fit better than the lines themselves.
+    The expected mesh frequency is ``mesh_per_input_rev * speed_rad_s / 2 pi``.  The pattern is the
+    first :data:`MESH_HARMONICS` mesh harmonics, each with the first harmonic's sidebands (the mesh
+    family's lines, weighted by their typical training amplitudes ``weights``: so that a sideband
+    stronger than the mesh line, as a planetary set's ring often shows, McFadden & Smith 1985, is
+    expected as such).  The spectrum is the Welch amplitude spectrum of each channel divided by its
+    running median over :data:`MESH_FLOOR_ORDERS` carrier orders (whitened: a line counts by how far it
+    stands out of its neighbourhood, not by the structural resonance under it), averaged over the
+    channels and capped at :data:`MESH_LINE_CAP`.  The pattern is scaled by every factor of :data:`MESH_SCALES` and matched with it: the
+    weighted mean of the whitened amplitudes at the scaled lines (those below :data:`MESH_PASSBAND` of
+    the Nyquist frequency).  The median match over the scales is the floor; the best-matching scale
+    gives the frequency where the mesh line is *found*.  Checked when the best match stands
+    :data:`MESH_MIN_PROMINENCE` times above the floor; then in place when the pattern where expected
+    matches, above the floor, at least :data:`MESH_MATCH_FRAC` as well, or the best scale is within the
+    tolerance (1 bin of the spectrum plus the speed ``spread``, relative, times the frequency).
 
     Parameters
     ----------
@@ -870,42 +909,79 @@ def mesh_line_check(kset: dict, x, fs: float, speed_rad_s: float, *, sidebands: 
     -------
     dict
         ``checked``, ``in_place`` (when checked), ``expected_mesh_hz``, ``found_mesh_hz``, ``scale``
-        (found / expected), ``match_ratio``, ``resolution_hz``, ``tolerance_hz``, ``sample_rate_hz``,
+        (found / expected), ``match_ratio`` (where expected over best, each above the floor),
+        ``prominence`` (best over floor), ``resolution_hz``, ``tolerance_hz``, ``sample_rate_hz``,
         ``speed_rad_s``, ``mesh_per_input_rev``; ``why`` when not checked.
+
+    Examples
+    --------
+    A synthetic ring signal: a 40 Hz mesh with carrier sidebands (1 Hz carrier) and two harmonics, in
+    noise, read at its rate and at 0.8 times it:
+
+    >>> import numpy as np
+    >>> kset = {"mesh_per_input_rev": 40.0, "carrier_per_input_rev": 1.0, "mesh_order": 40.0,
+    ...         "planet_orders": []}
+    >>> fs, t = 1000.0, np.arange(20000) / 1000.0
+    >>> rng = np.random.default_rng(0)
+    >>> x = sum(np.cos(2 * np.pi * h * 40.0 * t) * (1 + 0.5 * np.cos(2 * np.pi * 1.0 * t)) / h
+    ...         for h in (1, 2, 3)) + 0.1 * rng.standard_normal(len(t))
+    >>> speed = 2 * np.pi * 1.0          # one input revolution a second
+    >>> d = mesh_line_check(kset, x, fs, speed, sidebands=1)
+    >>> d["in_place"], round(d["expected_mesh_hz"], 1)
+    (True, 40.0)
+    >>> d = mesh_line_check(kset, x, 0.8 * fs, speed, sidebands=1)
+    >>> d["in_place"], round(d["scale"], 2)
+    (False, 0.8)
     """
     from scipy.fft import next_fast_len
+    from scipy.ndimage import percentile_filter
     from scipy.signal import welch
 
     f_in = float(speed_rad_s) / _TWO_PI
     f_c = kset["carrier_per_input_rev"] * f_in
     f_e = kset["mesh_per_input_rev"] * f_in
     orders, w = _pattern(kset, sidebands, weights)
+    M = float(kset["mesh_order"])
+    orders = np.concatenate([orders + (h - 1) * M for h in range(1, MESH_HARMONICS + 1)])
+    w = np.tile(w, MESH_HARMONICS)
+    first = orders[: len(orders) // MESH_HARMONICS]
     lines = orders * f_c
     top = MESH_PASSBAND * fs / 2.0
     d = {"checked": False, "expected_mesh_hz": f_e, "speed_rad_s": float(speed_rad_s), "sample_rate_hz": float(fs),
          "mesh_per_input_rev": kset["mesh_per_input_rev"]}
-    s_lo, s_hi = MESH_SCALES[0], min(MESH_SCALES[1], top / lines.max())
+    s_lo, s_hi = MESH_SCALES[0], min(MESH_SCALES[1], top / (first.max() * f_c))
     x = np.asarray(x, dtype=float).reshape(len(x), -1)
     nseg = int(min(len(x), next_fast_len(int(math.ceil(MESH_SEGMENT_REVS * fs / f_c)))))
     if s_hi <= 1.0 or nseg < 16:
         d["why"] = (f"the recording holds {len(x)} samples, too few for a spectrum" if s_hi > 1.0 else
-                    f"the mesh line and its sidebands, expected up to {lines.max():.1f} Hz, lie above "
+                    f"the mesh line and its sidebands, expected up to {first.max() * f_c:.1f} Hz, lie above "
                     f"{MESH_PASSBAND:g} of the Nyquist frequency ({top:.1f} Hz at {fs:g} Hz)")
         return d
     f, P = welch(x[: nseg * (MESH_MAX_SEGMENTS + 1) // 2], fs=fs, window="hann", nperseg=nseg,
                  noverlap=nseg // 2, detrend="constant", scaling="spectrum", axis=0)
     df = fs / nseg
-    total = P[(f >= s_lo * lines.min()) & (f <= s_hi * lines.max())].sum(axis=0)
-    if not (total > 0).any():
+    A = np.sqrt(P)
+    floor = percentile_filter(A, 50, size=(2 * int(MESH_FLOOR_ORDERS * f_c / (2 * df)) + 1, 1), mode="nearest")
+    live = (floor > 0).all(axis=0) & (A.max(axis=0) > 0)
+    if not live.any():
         d["why"] = "the channels are silent around the mesh frequency"
         return d
-    A = np.sqrt(P[:, total > 0] / total[total > 0]).sum(axis=1)
+    A = np.minimum((A[:, live] / floor[:, live]).mean(axis=1), MESH_LINE_CAP)
     tol_bins = 1 + int(float(spread) * lines.max() / df)        # whole bins the speed spread smears a line by
-    scales, E = _pattern_match(A, df, lines, w, tol_bins, s_lo, s_hi)
+    scales, E = _pattern_match(A, df, lines, w, tol_bins, s_lo, s_hi, top)
     best = int(np.argmax(E))
-    ratio = float(E[np.searchsorted(scales, 1.0)] / E[best]) if E[best] > 0 else 1.0
-    d.update(checked=True, found_mesh_hz=float(scales[best] * f_e), scale=float(scales[best]), match_ratio=ratio,
-             resolution_hz=df, tolerance_hz=tol_bins * df, lines=int(len(lines)))
+    base = float(np.median(E))
+    at_one = float(E[np.searchsorted(scales, 1.0)])
+    prominence = float(E[best] / base) if base > 0 else float("inf")
+    ratio = float(max(at_one - base, 0.0) / (E[best] - base)) if E[best] > base else 1.0
+    d.update(found_mesh_hz=float(scales[best] * f_e), scale=float(scales[best]), match_ratio=ratio,
+             prominence=prominence, resolution_hz=df, tolerance_hz=tol_bins * df, lines=int(len(first)))
+    if prominence < MESH_MIN_PROMINENCE:
+        d["why"] = (f"no mesh pattern stands out of the spectrum (its best match is {prominence:.2f} times the "
+                    f"spectrum's typical one, less than {MESH_MIN_PROMINENCE:g}): too short, too noisy, or "
+                    "another machine")
+        return d
+    d["checked"] = True
     d["in_place"] = bool(ratio >= MESH_MATCH_FRAC or abs(scales[best] - 1.0) * f_e <= tol_bins * df)
     return d
 
@@ -917,12 +993,12 @@ def _mesh_text(d: dict, source: str) -> str:
                 f"{speed_text(v)} rad/s, {source})")
     if d["in_place"]:
         return (f"mesh line where the model's kinematics put it: {expected}; the mesh line and its sidebands "
-                f"match the spectrum there {d['match_ratio']:.0%} as well as at the best-fitting scale "
+                f"match the spectrum there {d['match_ratio']:.0%} as well as at the best-fitting scale, above its floor "
                 f"(at least {MESH_MATCH_FRAC:.0%}; bins of {d['resolution_hz']:.2g} Hz)")
     s = d["scale"]
     return (f"the mesh line is not where the model's kinematics put it: {expected}, found at "
             f"{d['found_mesh_hz']:.1f} Hz, {s:.3f} times that (the mesh line and its sidebands match the "
-            f"spectrum best there; where expected only {d['match_ratio']:.0%} as well, less than "
+            f"spectrum best there; where expected only {d['match_ratio']:.0%} as well above the spectrum's floor, less than "
             f"{MESH_MATCH_FRAC:.0%}); at {speed_text(v)} rad/s the recording's sample rate would be "
             f"{fs / s:.6g} Hz, not the {fs:.6g} Hz it was read with (check sample_rate), or a speed of "
             f"{speed_text(v * s)} rad/s would put it there (check speed_rad_s), or the gear set is another "

@@ -302,3 +302,45 @@ def test_a_model_without_importances_of_its_own_gets_a_family_permutation_import
     assert model_importance(hgb, feature_names=names) == (None, "none: the model has no importances of its own, "
                                                           "and its file was written before planetvib stored a "
                                                           "permutation importance")
+
+
+@pytest.fixture(scope="module")
+def ring_run_250():
+    """A healthy paper-preset run at 250 rad/s on the default channels (ring 2's alpha_z, ax, ay: where the
+    second mesh harmonic, near a ring resonance, outgrows the first), with the kinematics and line
+    weights that a model trained on its own rows records."""
+    from planetvib.detect._domain import kinematics_domain
+    from planetvib.sim import Scenario, simulate
+    sim = simulate(Scenario(speed_rad_s=250.0, duration_s=1.0, transient_s=0.1, seed=3, snr_db=20.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rows = extract_features(_recording(sim, "ring_250.mcap"))
+    chans = ["ring2.alpha_z", "ring2.ax", "ring2.ay"]
+    names = [c for c in rows.columns if c.startswith(tuple(ch + "." for ch in chans))]
+    kin = kinematics_domain(rows, X=rows[names].to_numpy(float), feature_names=names)
+    x = np.asarray(sim.samples)[:, [list(sim.channels).index(c) for c in chans]]
+    return kin, x, sim.sample_rate
+
+
+@pytest.mark.parametrize("factor", [1.0, 0.9, 1.25])
+def test_the_mesh_line_of_a_ring_run_at_250_rad_s_is_found_where_it_is_whatever_its_second_harmonic(ring_run_250,
+                                                                                                     factor):
+    """The demo's own fresh recording at 250 rad/s was once called out of domain at its true rate: the
+    first harmonic alone was matched, and a pattern scaled by 1.95 fitted the stronger second harmonic."""
+    from planetvib.detect._domain import mesh_line_check
+    kin, x, fs = ring_run_250
+    d = mesh_line_check(kin["sets"][0], x, fs * factor, 250.0, weights=kin["line_weights"])
+    assert d["checked"] is True
+    assert d["in_place"] is (factor == 1.0), d
+    if factor != 1.0:
+        assert d["scale"] == pytest.approx(factor, rel=0.02)
+        assert d["match_ratio"] < MESH_MATCH_FRAC
+
+
+def test_white_noise_shows_no_mesh_pattern_and_the_rule_is_not_checked(ring_run_250):
+    from planetvib.detect._domain import MESH_MIN_PROMINENCE, mesh_line_check
+    kin, x, fs = ring_run_250
+    noise = np.random.default_rng(0).standard_normal(x.shape)
+    d = mesh_line_check(kin["sets"][0], noise, fs, 250.0, weights=kin["line_weights"])
+    assert d["checked"] is False and d["prominence"] < MESH_MIN_PROMINENCE
+    assert d["why"].startswith("no mesh pattern stands out of the spectrum")
