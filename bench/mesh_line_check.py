@@ -17,15 +17,16 @@ Measured (2026-12-25, AMD EPYC, 2 cores shared with another job; the defaults: 1
 390 rad/s, 1 s runs), the rule as it is now (whitened spectrum, three harmonics)::
 
     factor  in place  out  not checked  match_ratio  prominence
-    1.00    10        0    0            0.77-1.00    2.3-7.7
-    0.95    0         10   0            0.00-0.27    2.3-7.6
-    0.90    0         10   0            0.00-0.00    2.2-7.1
-    0.80    0         10   0            0.00-0.02    2.2-7.5
-    0.50    9         1    0            0.29-0.96    2.0-5.7
-    1.25    0         10   0            0.00-0.06    2.7-8.7
-    2.00    0         10   0            0.01-0.47    2.7-12.7
+    1.00    10        0    0            0.62-1.00    2.0-3.4
+    0.95    0         10   0            0.00-0.41    2.0-3.3
+    0.90    0         10   0            0.00-0.08    2.0-3.2
+    0.80    0         10   0            0.00-0.17    1.9-3.1
+    0.50    8         2    0            0.37-0.86    1.9-2.8
+    1.25    0         10   0            0.00-0.23    2.1-3.5
+    2.00    1         9    0            0.01-0.57    2.2-3.5
 
-Gaussian white noise (1 and 10 s, three channels) has a prominence of 1.02-1.10.  Before (commit
+Gaussian white noise (1 and 10 s, three channels, at 110, 250 and 390 rad/s) has a prominence of
+1.02-1.10.  Before (commit
 51b0b8a: the first harmonic alone, the raw spectrum normalised by its power, the ratio of the raw
 matches) the same runs gave, at the right rate, 5 of 10 in place (match_ratio 0.33-0.99): the second
 harmonic, near a ring-2 resonance, matched a pattern scaled by about 2 better than the first harmonic

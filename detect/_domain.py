@@ -670,15 +670,15 @@ MESH_LINE_CAP = 10.0
 #: pattern where the kinematics put it must match at least this fraction as well as at the scale that
 #: fits best.  An assumption, set between what ``bench/mesh_line_check.py`` measured (the paper preset's
 #: ring 2 channels at 110-390 rad/s, 0 and 40 µm, 1 s at 20 dB, the weights of their own features): at
-#: the right rate 0.77-1.00, at 0.95, 0.9, 0.8 and 1.25 times the rate at most 0.27, at 2 times at most
-#: 0.47; at 0.5 times 0.29-0.96 (read at half its rate, a recording shows its second harmonic where the
-#: first is expected, with every other sideband: the check cannot tell these apart; the speed agreement
-#: and the feature ranges remain for it).
+#: the right rate 0.62-1.00, at 0.95, 0.9, 0.8 and 1.25 times the rate at most 0.41, at 2 times at most
+#: 0.57 (1 run of 10 in place); at 0.5 times 0.37-0.86 (read at half its rate, a recording shows its
+#: second harmonic where the first is expected, with every other sideband: the check cannot tell these
+#: apart; the speed agreement and the feature ranges remain for it).
 MESH_MATCH_FRAC = 0.5
 #: The best-fitting scale's match must be at least this many times the floor for the check to say
 #: anything: else no mesh pattern stands out of the spectrum (a recording too short or too noisy, or of
-#: another machine) and the rule is not checked.  An assumption: the measured runs gave 2.2-7.7 times at
-#: the right rate, Gaussian white noise of 1 and 10 s 1.02-1.10 times.
+#: another machine) and the rule is not checked.  An assumption: the measured runs gave 1.9-3.5 times at
+#: any rate and 2.0-3.4 at the right one, Gaussian white noise of 1 and 10 s 1.02-1.10 times.
 MESH_MIN_PROMINENCE = 1.5
 #: Distinct gear sets a model's kinematics record at most (the most frequent, by training rows).
 MAX_KINEMATIC_SETS = 12
