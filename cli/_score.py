@@ -1,6 +1,7 @@
 """``planetvib score``: recordings scored with a trained detector, one verdict per file."""
 from __future__ import annotations
 
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -100,12 +101,151 @@ def _freeze_at_exit() -> None:
     atexit.register(gc.freeze)
 
 
+#: What both halves of a score import (scikit-learn and the feature modules alike): imported before the
+#: fork, so that neither process imports them again (SciPy's statistics alone took 0.3-0.7 s).
+_SHARED = ("numpy", "pandas", "scipy.stats", "scipy.signal")
+#: Set (to anything but an empty string) to compute the features in the same process after the model has
+#: loaded, as before issue 18 (a system where forking is unwelcome; the tests compare both ways).
+SERIAL_ENV = "PLANETVIB_SCORE_SERIAL"
+
+
+def _card_features(card: dict, args):
+    """The features of ``args.inputs`` as the model of ``card`` needs them (``TrainedModel.feature_table``,
+    from the card alone: no scikit-learn is imported), with one BLAS thread."""
+    from threadpoolctl import threadpool_limits
+
+    from planetvib.detect._files import card_extraction
+    from planetvib.features import feature_table
+
+    with threadpool_limits(limits=1):
+        return feature_table(args.inputs, progress=False, read_options=_read_options(args),
+                             **card_extraction(card, _kinematics(args)))
+
+
+class _Forked:
+    """``fn()`` computed in a forked child process while this one goes on; :meth:`result` waits for it.
+
+    ``planetvib score`` from a cold start spends most of its time importing: scikit-learn (with SciPy's
+    statistics) and skops to load the model, numba and the feature modules to extract the features.  The
+    two halves need nothing of each other but the card (read first, without scikit-learn), so the features
+    are computed in a child while the parent loads the model, on a second core when one is free
+    (``bench/cold_score.py``).  The child returns its result, or the error it raised (a
+    :class:`~planetvib.errors.PlanetvibError` pickles as itself), and the warnings it met, through a
+    pipe; the parent raises the error and tells the warnings as its own.  Where ``os.fork`` is missing,
+    :data:`SERIAL_ENV` is set, or the process runs other threads (one may hold a lock that the child
+    would wait for forever), ``fn`` runs in :meth:`result` instead.
+    """
+
+    def __init__(self, fn):
+        import os
+        self.fn, self.pid = fn, None
+        import threading
+        if not hasattr(os, "fork") or os.environ.get(SERIAL_ENV) or threading.active_count() > 1:
+            return                                        # a thread may hold a lock the child would need
+        sys.stdout.flush()
+        sys.stderr.flush()
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:                                      # the child: compute, send, leave without cleanup
+            os.close(r)
+            code = 0
+            try:
+                self._send(w, fn)
+            except BaseException:                         # noqa: BLE001 - nothing may escape a forked child
+                code = 1
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(code)
+        os.close(w)
+        self.pid, self.fd = pid, r
+
+    @staticmethod
+    def _send(w: int, fn) -> None:
+        import os
+        import pickle
+        import warnings
+        with warnings.catch_warnings(record=True) as seen:  # told by the parent, in its own stderr
+            try:
+                payload = (True, fn())
+            except BaseException as exc:                  # noqa: BLE001 - the parent raises it
+                payload = (False, exc)
+        said = [(str(w.message), w.category, w.filename, w.lineno) for w in seen]
+        payload = (*payload, said)
+        try:
+            data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:                          # noqa: BLE001
+            data = pickle.dumps((False, RuntimeError(f"the feature process's result could not be sent back "
+                                                     f"({type(exc).__name__}: {exc})"), said))
+        with os.fdopen(w, "wb") as f:
+            f.write(data)
+
+    def result(self):
+        """``fn()``'s value, or its exception raised here."""
+        import os
+        import pickle
+        if self.pid is None:
+            return self.fn()
+        with os.fdopen(self.fd, "rb") as f:
+            data = f.read()
+        _, status = os.waitpid(self.pid, 0)
+        self.pid = None
+        if not data:
+            how = (f"was killed by signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+                   else f"exited with status {os.WEXITSTATUS(status)}")
+            raise PlanetvibError(f"the feature process {how} before it sent the features back; score again "
+                                 f"(or set {SERIAL_ENV}=1 to compute them in one process)")
+        import warnings
+        ok, value, said = pickle.loads(data)
+        for text, category, filename, lineno in said:
+            warnings.warn_explicit(text, category, filename, lineno)
+        if ok:
+            return value
+        raise value
+
+    def cancel(self) -> None:
+        """Stop the child (the parent failed first: its error is the one to tell)."""
+        import os
+        import signal
+        if self.pid is not None:
+            os.close(self.fd)
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            os.waitpid(self.pid, 0)
+            self.pid = None
+
+
+def _model_and_features(args):
+    """The model of ``--model`` and the features of the inputs, the features computed while the model loads
+    (:class:`_Forked`) when the card can be read; else one after the other, the model's errors first."""
+    from planetvib.detect import TrainedModel
+    from planetvib.detect._files import read_card
+
+    try:
+        card = read_card(args.model)
+    except (PlanetvibError, OSError):
+        card = None                                        # from_file tells what is wrong with it
+    if card is None:
+        tm = TrainedModel.from_file(args.model)
+        return (tm, *tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args)))
+    for name in _SHARED:                                   # imported once, before the fork, for both halves
+        importlib.import_module(name)
+    job = _Forked(lambda: _card_features(card, args))
+    try:
+        tm = TrainedModel.from_file(args.model)
+    except BaseException:
+        job.cancel()
+        raise
+    return (tm, *job.result())
+
+
 @command("score")
 def _cmd_score(args) -> int:
-    from planetvib.detect import TrainedModel, scores_frame
+    from planetvib.detect import scores_frame
     _freeze_at_exit()
-    tm = TrainedModel.from_file(args.model)
-    df, rep = tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args))
+    tm, df, rep = _model_and_features(args)
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep)
     for f, why in rep.skipped:

@@ -10,8 +10,23 @@ from __future__ import annotations
 from typing import Any
 
 
+def _rebuilt(cls, args: tuple, state: dict) -> "PlanetvibError":
+    """An error as :meth:`PlanetvibError.__reduce__` stored it (its class, its ``args``, its attributes)."""
+    exc = cls.__new__(cls)
+    exc.args = args
+    exc.__dict__.update(state)
+    return exc
+
+
 class PlanetvibError(Exception):
     """Root of every error that planetvib raises on purpose.
+
+    Every subclass pickles with its message and its attributes (``field``,
+    ``value``, ...), whatever its ``__init__`` takes (the default pickling
+    of an exception calls ``cls(*args)``, which a ``ConfigError(field,
+    value, expected)`` cannot take), so that an error raised in a worker
+    process (joblib, dask, ``planetvib score``'s feature process) reaches
+    the parent as itself.
 
     Examples
     --------
@@ -23,7 +38,17 @@ class PlanetvibError(Exception):
     ... except PlanetvibError as exc:
     ...     print(exc)
     speed_rad_s: got -121.0, expected a number > 0.0
+
+    It crosses a process boundary as itself:
+
+    >>> import pickle
+    >>> e = pickle.loads(pickle.dumps(ConfigError("window_revs", 0, "a number > 0")))
+    >>> type(e).__name__, e.field, str(e)
+    ('ConfigError', 'window_revs', 'window_revs: got 0, expected a number > 0')
     """
+
+    def __reduce__(self):
+        return (_rebuilt, (type(self), self.args, dict(self.__dict__)))
 
 
 class ConfigError(PlanetvibError, ValueError):

@@ -44,7 +44,7 @@ from pathlib import Path
 
 from planetvib.errors import ModelError
 
-__all__ = ["ALLOWED_TYPES", "CARD_VERSION", "FORMAT", "card_path", "read_card", "load_bundle", "sha256"]
+__all__ = ["ALLOWED_TYPES", "CARD_VERSION", "FORMAT", "card_extraction", "card_path", "read_card", "load_bundle", "sha256"]
 
 #: Version of the card layout this planetvib writes and the newest it reads.
 CARD_VERSION = 1
@@ -278,6 +278,31 @@ def read_card(path) -> dict:
         raise ModelError(f"{path}: the model card has version {v}, newer than version {CARD_VERSION} that "
                          f"planetvib {__version__} reads (written by {made}); upgrade planetvib")
     return card
+
+
+def card_extraction(card: dict, kinematics=None) -> dict:
+    """The keywords of :func:`planetvib.features.feature_table` that give a model's features, from its card
+    alone (``TrainedModel.extraction_options``; ``planetvib score`` computes the features with them while
+    the model loads).
+
+    The card's ``extraction``, else planetvib's default windows, without the
+    training table's channel selection; ``kinematics``, given, is added.
+
+    Examples
+    --------
+    >>> card_extraction({"extraction": {"window_revs": 4, "sidebands": 2, "channels": ["ring2.ax"]}})
+    {'window_revs': 4, 'sidebands': 2}
+    >>> card_extraction({})
+    {'window_revs': 4.0, 'sidebands': 3}
+    """
+    from planetvib import vocab
+
+    opts = dict(card.get("extraction") or {"window_revs": vocab.DEFAULT_WINDOW_REVS,
+                                           "sidebands": vocab.DEFAULT_SIDEBANDS})
+    opts.pop("channels", None)
+    if kinematics is not None:
+        opts["kinematics"] = kinematics
+    return opts
 
 
 def _no_estimators():

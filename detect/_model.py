@@ -21,7 +21,7 @@ from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
 from ._domain import (DomainRules, domain_card, file_verdict, fit_domain, kinematics_check, kinematics_domain,
                       model_importance, speed_check, speed_domain, window_checks)
-from ._files import CARD_VERSION, FORMAT, card_path, load_bundle, sha256, skops_io
+from ._files import CARD_VERSION, FORMAT, card_extraction, card_path, load_bundle, sha256, skops_io
 from ._patterns import PATTERN_LABELS, PatternRegressor, class_edges
 from ._sensors import describe_channel, describe_encoder, missing_features_error, sensor_columns, sensor_needs
 from ._speed import run_speeds
@@ -288,12 +288,7 @@ class TrainedModel:
         ``kinematics`` (a :class:`~planetvib.features.Kinematics`), given,
         is added (the class's example shows a call).
         """
-        opts = dict(self.card.get("extraction") or {"window_revs": vocab.DEFAULT_WINDOW_REVS,
-                                                    "sidebands": vocab.DEFAULT_SIDEBANDS})
-        opts.pop("channels", None)
-        if kinematics is not None:
-            opts["kinematics"] = kinematics
-        return opts
+        return card_extraction(self.card, kinematics)
 
     def feature_table(self, paths, *, read_options=None, kinematics=None, progress=False):
         """The features of recordings as this model needs them: :func:`planetvib.features.feature_table`

@@ -193,3 +193,102 @@ def test_the_cli_names_its_flags_in_every_reason(capsys):
     assert out["domain"]["speed"]["speed_column"] == "input.speed_rad_s"
     assert res[0]["domain_reason"] == why                                    # the library's result unchanged
     assert scores_frame([out])["domain_reason"].iloc[0].endswith(flagged)   # what --csv prints
+
+
+# ---------------------------------------------- the features computed while the model loads (cli/_score.py)
+def _score_cli(argv, monkeypatch, capsys, *, serial: bool):
+    """``planetvib score ARGV`` in this process, its features in a forked child (or, ``serial``, after the
+    model has loaded, in this process); its exit code, stdout and stderr."""
+    from planetvib.cli import _score
+    from planetvib.cli.main import main
+    forks = []
+    real = getattr(_score._Forked.__init__, "__wrapped__", _score._Forked.__init__)
+
+    def counted(self, fn):
+        real(self, fn)
+        forks.append(self.pid is not None)
+    counted.__wrapped__ = real
+    monkeypatch.setattr(_score._Forked, "__init__", counted)
+    if serial:
+        monkeypatch.setenv(_score.SERIAL_ENV, "1")
+    else:
+        monkeypatch.delenv(_score.SERIAL_ENV, raising=False)
+    code = main(["score", *argv])
+    out, err = capsys.readouterr()
+    return code, out, err, forks
+
+
+def test_score_with_its_features_in_a_child_gives_what_it_gives_in_one_process(saved_model, recordings, tmp_path,
+                                                                                monkeypatch, capsys):
+    """The verdicts, the warnings (a file skipped, told by the child) and the exit code are the same, and the
+    child was forked (this process runs one thread)."""
+    junk = tmp_path / "junk.csv"
+    junk.write_text("not,a\nrecording\n", encoding="utf-8")
+    argv = [*map(str, recordings), str(junk), "--model", str(saved_model), "--sample-rate", str(RATE),
+            "--speed", "121", "--json"]
+    forked = _score_cli(argv, monkeypatch, capsys, serial=False)
+    serial = _score_cli(argv, monkeypatch, capsys, serial=True)
+    assert forked[3] == [True] and serial[3] == [False]
+    assert forked[0] == serial[0] == 0
+    assert json.loads(forked[1]) == json.loads(serial[1]) and len(json.loads(forked[1])) == 2
+    assert forked[2] == serial[2] and "junk.csv" in forked[2]
+
+
+def test_an_error_of_the_feature_child_is_told_by_the_parent_as_itself(saved_model, recordings, monkeypatch, capsys):
+    """A CSV read without its rate fails in the child (a ConfigError, which pickles as itself): one line and
+    exit code 2, as in one process."""
+    argv = [str(recordings[0]), "--model", str(saved_model)]
+    forked = _score_cli(argv, monkeypatch, capsys, serial=False)
+    serial = _score_cli(argv, monkeypatch, capsys, serial=True)
+    assert forked[3] == [True]
+    assert forked[0] == serial[0] == 2
+    assert forked[2] == serial[2] and forked[2].startswith("planetvib score: error: ")
+    assert "sample" in forked[2] and len(forked[2].strip().splitlines()) == 1
+
+
+def test_a_damaged_model_with_a_readable_card_stops_the_child_and_names_the_model(saved_model, recordings, tmp_path,
+                                                                                   monkeypatch, capsys):
+    import shutil
+
+    from planetvib.detect._files import card_path
+    bad = tmp_path / "m.skops"
+    bad.write_bytes(b"PK\x03\x04 not a zip archive")
+    shutil.copy(card_path(saved_model), card_path(bad))
+    argv = [str(recordings[0]), "--model", str(bad), "--sample-rate", str(RATE)]
+    forked = _score_cli(argv, monkeypatch, capsys, serial=False)
+    serial = _score_cli(argv, monkeypatch, capsys, serial=True)
+    assert forked[3] == [True]                          # the card was read, so the features were started
+    assert forked[0] == serial[0] == 2
+    assert forked[2] == serial[2] and str(bad) in forked[2]
+
+
+def test_a_child_that_dies_before_it_answers_is_one_clear_error():
+    import os
+    import signal
+
+    from planetvib.cli._score import SERIAL_ENV, _Forked
+    from planetvib.errors import PlanetvibError
+    job = _Forked(lambda: os.kill(os.getpid(), signal.SIGKILL))
+    with pytest.raises(PlanetvibError, match=rf"killed by signal {int(signal.SIGKILL)} before it sent the "
+                                             rf"features back; score again \(or set {SERIAL_ENV}=1"):
+        job.result()
+
+
+def test_the_child_sends_back_its_value_its_warnings_and_its_error_as_themselves():
+    from planetvib.cli._score import _Forked
+
+    def works():
+        warnings.warn("said in the child", UserWarning)
+        return {"rows": np.arange(3)}
+
+    job = _Forked(works)
+    assert job.pid is not None
+    with pytest.warns(UserWarning, match="said in the child"):
+        got = job.result()
+    assert got["rows"].tolist() == [0, 1, 2]
+
+    def fails():
+        raise ConfigError("sample_rate", None, "a rate in Hz", hint="give --sample-rate")
+    with pytest.raises(ConfigError) as exc:
+        _Forked(fails).result()
+    assert exc.value.field == "sample_rate" and exc.value.hint == "give --sample-rate"
