@@ -14,7 +14,9 @@ folder.  The cold runs get Python's bytecode cache (an installed planetvib has i
 environment with ``PYTHONDONTWRITEBYTECODE`` every run would compile planetvib's modules again), kept
 in a folder of its own; ``--as-is`` runs them in the environment as it is.  ``--profile`` adds, for one
 more cold run each, the largest imports (``python -X importtime``, cumulative) and the slowest functions
-of ``cProfile``.  Last line ``cold_s=<a> cold_cpu_s=<b> warm_s=<c> warm_table_s=<d>``.
+of ``cProfile``.  Each cold run is followed by one with ``PLANETVIB_SCORE_SERIAL=1`` (the features computed after the
+model has loaded, in one process, as before the forked feature process): their ratio is measured
+under the same load.  Last line ``cold_s=<a> cold_cpu_s=<b> serial_s=<e> warm_s=<c> warm_table_s=<d>``.
 
 Measured (issue 18; AMD EPYC, 2 cores shared with up to five other jobs, load 1.5 to 3; the demo's
 model, 647 features, and a 10 s ``planetvib simulate`` recording; cold, bytecode cached, median of 5 to 7
@@ -161,8 +163,12 @@ def main() -> None:
         path = a.file or simulated(Path(d))
         size_mb = path.stat().st_size / 1e6
         argv = entry() + ["score", str(path), "--model", str(a.model)]
+        serial_env = {**env, "PLANETVIB_SCORE_SERIAL": "1"}
         run_cold(argv, env)                             # numba's cache, the bytecode and the OS file cache
-        cold = [run_cold(argv, env) for _ in range(a.runs)]
+        cold, serial = [], []
+        for _ in range(a.runs):                         # interleaved: both meet the same load
+            cold.append(run_cold(argv, env))
+            serial.append(run_cold(argv, serial_env))
         files, table = warm_times(a.model, path, a.runs)
         if a.profile:
             print("largest imports of a cold run (cumulative s, python -X importtime; indented by import depth):")
@@ -175,9 +181,14 @@ def main() -> None:
           f"median of {a.runs}:")
     print(f"  cold (new process, {bytecode}): {wall:.2f} s wall, {cpu:.2f} s CPU   (wall of each run: "
           + ", ".join(f"{w:.2f}" for w, _ in cold) + ")")
+    sw, sc = statistics.median(w for w, _ in serial), statistics.median(c for _, c in serial)
+    print(f"  cold, features after the model in one process (PLANETVIB_SCORE_SERIAL=1): {sw:.2f} s wall, "
+          f"{sc:.2f} s CPU   (wall of each run: " + ", ".join(f"{w:.2f}" for w, _ in serial) + f"); "
+          f"forked / serial wall {wall / sw:.2f}")
+    print(f"  load average at the end: {', '.join(f'{v:.1f}' for v in os.getloadavg())}")
     print(f"  warm (in-process): score_files {statistics.median(files):.3f} s, score_table of its features "
           f"{statistics.median(table):.3f} s")
-    print(f"cold_s={wall:.2f} cold_cpu_s={cpu:.2f} warm_s={statistics.median(files):.3f} "
+    print(f"cold_s={wall:.2f} cold_cpu_s={cpu:.2f} serial_s={sw:.2f} warm_s={statistics.median(files):.3f} "
           f"warm_table_s={statistics.median(table):.3f}")
 
 
