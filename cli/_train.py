@@ -52,7 +52,6 @@ def _cmd_train(args) -> int:
     with backend(args.jobs, args.scheduler) as par:
         tm = train(df, target=args.target, group=args.group, model=args.model_arg, bins=_parse_bins(args.bins),
                    feature_select=args.select, sensors=args.sensors, progress=not args.quiet, n_jobs=par["n_jobs"])
-    tm.card["extraction"] = df.attrs.get("extraction")
     mpath, cpath = tm.save(out)
     card = tm.card
     print(f"trained {card['selected_model']} on {card['training_data']['rows']} windows of "

@@ -595,8 +595,8 @@ def speed_check(speed_dom: dict | None, speed: float | None) -> tuple[bool, str 
     details = {"speed_rad_s": None if speed is None else float(speed), "trained_range_rad_s": rng,
                "tolerance_rad_s": None, "in_range": None}
     if rng is None:
-        details["check"] = ("speed not checked: the model records no trained speed range (trained before "
-                            "planetvib recorded one)")
+        details["check"] = ("speed not checked: the model records no trained speed range (its training "
+                            "rows gave no speed, or it was written before planetvib recorded one)")
         return True, None, details
     lo, hi = float(rng[0]), float(rng[1])
     if speed is None:

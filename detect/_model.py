@@ -846,6 +846,11 @@ def train(df: pd.DataFrame, *, target: str = "severity", group: str | None = Non
         ``bins`` (names, edges_um, ranges_um; None unless binned from µm),
         ``feature_rule``, ``feature_names``, ``dropped_features``,
         ``feature_families`` (``df.attrs["families"]`` of the feature stage),
+        ``extraction`` (``df.attrs["extraction"]``, the options the table was
+        extracted with, as ``planetvib features`` and ``feature_table``'s
+        callers store them: what :meth:`TrainedModel.feature_table` and
+        ``score`` extract again; None without them, then planetvib's default
+        windows),
         ``sensors`` (the set), ``sensor_needs`` (per kind of sensor, what a
         recording must give: ``{"accel": {"channels", "families",
         "n_features", "described"}, "encoders": {"encoders", "families",
@@ -976,6 +981,12 @@ def _fit_regressor(p: Prepared, Xc: np.ndarray, folds, *, random_state, n_jobs, 
     return reg, reg_card
 
 
+def _attrs_extraction(df: pd.DataFrame) -> dict | None:
+    """The table's extraction options (``df.attrs["extraction"]``) as the card keeps them, None without."""
+    ext = df.attrs.get("extraction")
+    return json.loads(json.dumps(dict(ext), default=str)) if isinstance(ext, dict) else None
+
+
 def _model_card(p: Prepared, df: pd.DataFrame, *, chosen, selected_by, k_sel, clf, reg, cv_card, reg_card,
                 domain, rules, sensors, random_state) -> dict:
     """The model card of a trained model (its keys: :func:`train`)."""
@@ -997,6 +1008,7 @@ def _model_card(p: Prepared, df: pd.DataFrame, *, chosen, selected_by, k_sel, cl
         "trained_speed_range_rad_s": (domain["speed"] or {}).get("range_rad_s"),
         "trained_speeds_rad_s": (domain["speed"] or {}).get("speeds_rad_s"),
         "feature_families": _attrs_families(df),
+        "extraction": _attrs_extraction(df),
         "selected_model": chosen,
         "selected_by": selected_by,
         "feature_select": k_sel,

@@ -292,3 +292,18 @@ def test_the_child_sends_back_its_value_its_warnings_and_its_error_as_themselves
     with pytest.raises(ConfigError) as exc:
         _Forked(fails).result()
     assert exc.value.field == "sample_rate" and exc.value.hint == "give --sample-rate"
+
+
+def test_train_keeps_the_tables_extraction_options_in_the_card_so_scoring_repeats_them():
+    """``train(df)`` of the API, not only ``planetvib train``, records ``df.attrs["extraction"]``."""
+    from planetvib.detect import train
+    df = tiny_table()
+    df.attrs["extraction"] = {"window_revs": 2.0, "sidebands": 2, "channels": ["a1"]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tm = train(df, model="logreg")
+        plain = train(tiny_table(), model="logreg")
+    assert tm.card["extraction"] == {"window_revs": 2.0, "sidebands": 2, "channels": ["a1"]}
+    assert tm.extraction_options() == {"window_revs": 2.0, "sidebands": 2}
+    assert plain.card["extraction"] is None
+    json.dumps(tm.card, allow_nan=False)
