@@ -65,7 +65,7 @@ __all__ = [
     # labels and columns
     "RUN_LABEL_KEYS", "DATASET_LABEL_KEYS", "MANIFEST_LABEL_KEYS", "MANIFEST_COLUMNS", "RESERVED_COLUMNS",
     "GROUP_COLUMNS", "member_hz_label", "planet_set_hz_label",
-    "FEATURE_SEPARATOR", "LABEL_PREFIX", "FEATURE_RULE", "is_feature_name", "is_feature_column", "label_column",
+    "FEATURE_SEPARATOR", "LABEL_PREFIX", "FEATURE_RULE", "FEATURE_HEADS", "is_feature_name", "is_feature_column", "label_column",
     "label_list",
 ]
 
@@ -422,6 +422,16 @@ LABEL_PREFIX = "label."
 FEATURE_RULE = ("a feature column is a numeric, non-boolean column whose name contains a dot "
                 "('<channel>.<feature>', e.g. 'ring2.ax.rms') and does not start with 'label.'; "
                 "a label column's name has no dot, or starts with 'label.'")
+
+#: The first word after the channel of every per-channel feature of the feature stage
+#: (``features/FEATURES.md``; ``rms`` of ``ring2.ax.rms``, ``env`` of ``ring2.ax.env.mean``), besides the
+#: ``band_*`` and ``mesh<h>`` words: where a channel name (which may hold dots) ends.  Kept here so that
+#: scoring finds a feature's channel without importing the feature stage (numba; issue 18's cold
+#: ``score``); ``tests/test_cold_score.py`` checks it against ``planetvib.features.feature_names``.
+FEATURE_HEADS = frozenset((
+    "centroid_hz", "clearance", "crest", "env", "er", "fm0", "fm4", "impulse", "kurtosis", "m6a", "m8a",
+    "mean", "na4", "p2p", "peak", "rms", "shape", "sk_max", "sk_max_hz", "sk_mean", "skewness",
+    "speed_rad_s", "spread_hz", "std"))
 
 
 def is_feature_name(name: Any) -> bool:

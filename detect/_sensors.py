@@ -15,7 +15,6 @@ encoder sees it.  ``train(sensors=...)`` restricts a model to one set, and
 """
 from __future__ import annotations
 
-import functools
 import re
 from collections.abc import Mapping
 
@@ -128,15 +127,10 @@ def sensor_columns(df, sensors: str) -> list[str] | None:
 
 
 # ------------------------------------------------------------ what a model needs
-@functools.lru_cache(maxsize=1)
 def _feature_heads() -> frozenset[str]:
-    """The first word of every per-channel feature (``rms``, ``env``, ``mesh1``), from the feature stage."""
-    try:
-        from planetvib.features import feature_names
-        names = feature_names(channels=["x"], n_planet_sets=1, sidebands=1, harmonics=1)
-    except Exception:        # the names are a convenience here: never let them break training or scoring
-        return frozenset()
-    return frozenset(n.split(".")[1] for n in names)
+    """The first word of every per-channel feature (``rms``, ``env``; ``mesh1`` and ``band_*`` by
+    :data:`_HEAD`): :data:`planetvib.vocab.FEATURE_HEADS`."""
+    return vocab.FEATURE_HEADS
 
 
 _HEAD = re.compile(r"^(mesh\d+|band_\w+)$")

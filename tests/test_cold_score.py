@@ -307,3 +307,27 @@ def test_train_keeps_the_tables_extraction_options_in_the_card_so_scoring_repeat
     assert tm.extraction_options() == {"window_revs": 2.0, "sidebands": 2}
     assert plain.card["extraction"] is None
     json.dumps(tm.card, allow_nan=False)
+
+
+def test_the_vocabularys_feature_heads_are_the_feature_stages_and_scoring_does_not_import_it():
+    """``vocab.FEATURE_HEADS`` (where a channel name ends) is what ``feature_names`` gives, so that loading a
+    model and scoring a table need not import the feature stage (numba): ``planetvib score`` imports it in
+    its feature process only."""
+    from planetvib import vocab
+    from planetvib.detect._sensors import _HEAD
+    from planetvib.features import feature_names
+    words = {n.split(".")[1] for n in feature_names(channels=["x"], n_planet_sets=2, sidebands=2, harmonics=3)}
+    assert {w for w in words if not _HEAD.match(w)} == set(vocab.FEATURE_HEADS)
+    model = "m.skops"
+    out = in_new_process(
+        "import sys, warnings, pandas as pd\n"
+        "from planetvib.detect import train, TrainedModel\n"
+        f"exec({repr(chr(10).join(__import__('inspect').getsource(tiny_table).splitlines()))})\n"
+        "warnings.simplefilter('ignore')\n"
+        "import tempfile, pathlib\n"
+        "d = pathlib.Path(tempfile.mkdtemp())\n"
+        f"train(tiny_table(), model='logreg').save(d / {model!r})\n"
+        f"tm = TrainedModel.from_file(d / {model!r})\n"
+        "tm.score_table(tiny_table())\n"
+        "print('planetvib.features' in sys.modules, 'numba' in sys.modules)")
+    assert out.splitlines()[-1] == "False False"
