@@ -196,58 +196,68 @@ def test_the_cli_names_its_flags_in_every_reason(capsys):
 
 
 # ---------------------------------------------- the features computed while the model loads (cli/_score.py)
-def _score_cli(argv, monkeypatch, capsys, *, serial: bool):
-    """``planetvib score ARGV`` in this process, its features in a forked child (or, ``serial``, after the
-    model has loaded, in this process); its exit code, stdout and stderr."""
-    from planetvib.cli import _score
-    from planetvib.cli.main import main
-    forks = []
-    real = getattr(_score._Forked.__init__, "__wrapped__", _score._Forked.__init__)
+#: ``planetvib score`` in a new process (one thread, as from a shell), counting the feature processes forked.
+CLI_CHILD = r"""
+import json, sys
+from planetvib.cli import _score
+from planetvib.cli.main import main
+forks = []
+init = _score._Forked.__init__
+def counted(self, fn):
+    init(self, fn)
+    forks.append(self.pid is not None)
+_score._Forked.__init__ = counted
+code = main(sys.argv[2:])
+sys.stdout.flush()
+with open(sys.argv[1], "w") as f:
+    json.dump({"code": code, "forks": forks}, f)
+"""
 
-    def counted(self, fn):
-        real(self, fn)
-        forks.append(self.pid is not None)
-    counted.__wrapped__ = real
-    monkeypatch.setattr(_score._Forked, "__init__", counted)
+
+def _score_cli(argv, tmp_path, *, serial: bool):
+    """``planetvib score ARGV`` in a new process, its features in a forked child (or, ``serial``, after the
+    model has loaded, in that process); its exit code, stdout, stderr and the forks made."""
+    import os
+
+    from planetvib.cli._score import SERIAL_ENV
+    env = {k: v for k, v in os.environ.items() if k != SERIAL_ENV}
     if serial:
-        monkeypatch.setenv(_score.SERIAL_ENV, "1")
-    else:
-        monkeypatch.delenv(_score.SERIAL_ENV, raising=False)
-    code = main(["score", *argv])
-    out, err = capsys.readouterr()
-    return code, out, err, forks
+        env[SERIAL_ENV] = "1"
+    where = tmp_path / f"cli-{'serial' if serial else 'forked'}.json"
+    done = subprocess.run([sys.executable, "-c", CLI_CHILD, str(where), "score", *argv], capture_output=True,
+                          text=True, env=env)
+    got = json.loads(where.read_text(encoding="utf-8"))
+    return got["code"], done.stdout, done.stderr, got["forks"]
 
 
-def test_score_with_its_features_in_a_child_gives_what_it_gives_in_one_process(saved_model, recordings, tmp_path,
-                                                                                monkeypatch, capsys):
+def test_score_with_its_features_in_a_child_gives_what_it_gives_in_one_process(saved_model, recordings, tmp_path):
     """The verdicts, the warnings (a file skipped, told by the child) and the exit code are the same, and the
     child was forked (this process runs one thread)."""
     junk = tmp_path / "junk.csv"
     junk.write_text("not,a\nrecording\n", encoding="utf-8")
     argv = [*map(str, recordings), str(junk), "--model", str(saved_model), "--sample-rate", str(RATE),
             "--speed", "121", "--json"]
-    forked = _score_cli(argv, monkeypatch, capsys, serial=False)
-    serial = _score_cli(argv, monkeypatch, capsys, serial=True)
+    forked = _score_cli(argv, tmp_path, serial=False)
+    serial = _score_cli(argv, tmp_path, serial=True)
     assert forked[3] == [True] and serial[3] == [False]
     assert forked[0] == serial[0] == 0
     assert json.loads(forked[1]) == json.loads(serial[1]) and len(json.loads(forked[1])) == 2
     assert forked[2] == serial[2] and "junk.csv" in forked[2]
 
 
-def test_an_error_of_the_feature_child_is_told_by_the_parent_as_itself(saved_model, recordings, monkeypatch, capsys):
+def test_an_error_of_the_feature_child_is_told_by_the_parent_as_itself(saved_model, recordings, tmp_path):
     """A CSV read without its rate fails in the child (a ConfigError, which pickles as itself): one line and
     exit code 2, as in one process."""
     argv = [str(recordings[0]), "--model", str(saved_model)]
-    forked = _score_cli(argv, monkeypatch, capsys, serial=False)
-    serial = _score_cli(argv, monkeypatch, capsys, serial=True)
+    forked = _score_cli(argv, tmp_path, serial=False)
+    serial = _score_cli(argv, tmp_path, serial=True)
     assert forked[3] == [True]
     assert forked[0] == serial[0] == 2
     assert forked[2] == serial[2] and forked[2].startswith("planetvib score: error: ")
     assert "sample" in forked[2] and len(forked[2].strip().splitlines()) == 1
 
 
-def test_a_damaged_model_with_a_readable_card_stops_the_child_and_names_the_model(saved_model, recordings, tmp_path,
-                                                                                   monkeypatch, capsys):
+def test_a_damaged_model_with_a_readable_card_stops_the_child_and_names_the_model(saved_model, recordings, tmp_path):
     import shutil
 
     from planetvib.detect._files import card_path
@@ -255,23 +265,32 @@ def test_a_damaged_model_with_a_readable_card_stops_the_child_and_names_the_mode
     bad.write_bytes(b"PK\x03\x04 not a zip archive")
     shutil.copy(card_path(saved_model), card_path(bad))
     argv = [str(recordings[0]), "--model", str(bad), "--sample-rate", str(RATE)]
-    forked = _score_cli(argv, monkeypatch, capsys, serial=False)
-    serial = _score_cli(argv, monkeypatch, capsys, serial=True)
+    forked = _score_cli(argv, tmp_path, serial=False)
+    serial = _score_cli(argv, tmp_path, serial=True)
     assert forked[3] == [True]                          # the card was read, so the features were started
     assert forked[0] == serial[0] == 2
     assert forked[2] == serial[2] and str(bad) in forked[2]
 
 
 def test_a_child_that_dies_before_it_answers_is_one_clear_error():
-    import os
+    """In a new process (one thread, so the child is forked; here the child kills itself)."""
     import signal
 
-    from planetvib.cli._score import SERIAL_ENV, _Forked
-    from planetvib.errors import PlanetvibError
-    job = _Forked(lambda: os.kill(os.getpid(), signal.SIGKILL))
-    with pytest.raises(PlanetvibError, match=rf"killed by signal {int(signal.SIGKILL)} before it sent the "
-                                             rf"features back; score again \(or set {SERIAL_ENV}=1"):
-        job.result()
+    from planetvib.cli._score import SERIAL_ENV
+    out = in_new_process(
+        "import os, signal\n"
+        "from planetvib.cli._score import _Forked\n"
+        "from planetvib.errors import PlanetvibError\n"
+        "job = _Forked(lambda: os.kill(os.getpid(), signal.SIGKILL))\n"
+        "print(job.pid is not None)\n"
+        "try:\n"
+        "    job.result()\n"
+        "except PlanetvibError as e:\n"
+        "    print(e)")
+    forked, message = out.splitlines()
+    assert forked == "True"
+    assert message == (f"the feature process was killed by signal {int(signal.SIGKILL)} before it sent the "
+                       f"features back; score again (or set {SERIAL_ENV}=1 to compute them in one process)")
 
 
 def test_the_child_sends_back_its_value_its_warnings_and_its_error_as_themselves():
@@ -282,7 +301,6 @@ def test_the_child_sends_back_its_value_its_warnings_and_its_error_as_themselves
         return {"rows": np.arange(3)}
 
     job = _Forked(works)
-    assert job.pid is not None
     with pytest.warns(UserWarning, match="said in the child"):
         got = job.result()
     assert got["rows"].tolist() == [0, 1, 2]
