@@ -53,12 +53,13 @@ def _file_columns(path, args) -> list[str] | None:
         return None
 
 
-def _score_table(tm, df, args) -> list[dict]:
-    """``tm.score_table(df)``; a file that lacks the model's channels while ``--channel`` picked some of its
-    columns is read once more, to offer all of its columns in the error (the table has the picked ones only)."""
+def _score_table(tm, df, args, recordings=None) -> list[dict]:
+    """``tm.score_table(df)`` (``recordings``: files already read for the mesh-line check); a file that lacks
+    the model's channels while ``--channel`` picked some of its columns is read once more, to offer all of
+    its columns in the error (the table has the picked ones only)."""
     from planetvib.detect import MissingSensorsError
     try:
-        return tm.score_table(df, read_options=_read_options(args))
+        return tm.score_table(df, read_options=_read_options(args), recordings=recordings)
     except MissingSensorsError as exc:
         if args.channel and "accel" in exc.lacking and "file" in df.columns and len(df):
             columns = _file_columns(df["file"].iloc[0], args)
@@ -218,8 +219,9 @@ class _Forked:
 
 
 def _model_and_features(args):
-    """The model of ``--model`` and the features of the inputs, the features computed while the model loads
-    (:class:`_Forked`) when the card can be read; else one after the other, the model's errors first."""
+    """The model of ``--model``, the inputs' features and their report, and the recordings read ahead for the
+    mesh-line check (None: read there): the features computed while the model loads (:class:`_Forked`)
+    when the card can be read; else one after the other, the model's errors first."""
     from planetvib.detect import TrainedModel
     from planetvib.detect._files import read_card
 
@@ -229,7 +231,8 @@ def _model_and_features(args):
         card = None                                        # from_file tells what is wrong with it
     if card is None:
         tm = TrainedModel.from_file(args.model)
-        return (tm, *tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args)))
+        return (tm, *tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args)),
+                None)
     for name in _SHARED:                                   # imported once, before the fork, for both halves
         importlib.import_module(name)
     job = _Forked(lambda: _card_features(card, args))
@@ -238,19 +241,46 @@ def _model_and_features(args):
     except BaseException:
         job.cancel()
         raise
-    return (tm, *job.result())
+    # while the child may still be at work: the few files' signals for the mesh-line check
+    recordings = _read_ahead(args) if job.pid is not None else None
+    return (tm, *job.result(), recordings)
+
+
+#: ``score`` of at most this many files reads their signals for the mesh-line check while the features are
+#: computed (:func:`_read_ahead`); more are read one at a time as they are checked, on bounded memory.
+READ_AHEAD_FILES = 4
+
+
+def _read_ahead(args) -> dict | None:
+    """The recordings of ``args.inputs`` (at most :data:`READ_AHEAD_FILES` files, no folder), read as the
+    mesh-line check would read them; a file that fails here is left to that check (and its reason)."""
+    import warnings
+
+    paths = [Path(p) for p in args.inputs]
+    if len(paths) > READ_AHEAD_FILES or not all(p.is_file() for p in paths):
+        return None
+    from planetvib.data import read_recording
+    out = {}
+    for p in paths:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")     # the feature stage says its warnings
+                out[str(p)] = read_recording(p, **_read_options(args))
+        except (PlanetvibError, OSError):
+            pass
+    return out
 
 
 @command("score")
 def _cmd_score(args) -> int:
     from planetvib.detect import scores_frame
     _freeze_at_exit()
-    tm, df, rep = _model_and_features(args)
+    tm, df, rep, recordings = _model_and_features(args)
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep)
     for f, why in rep.skipped:
         print(f"planetvib score: skipped {f}: {_flags_in_text(str(why), FLAGS['score'])}", file=sys.stderr)
-    results = _in_flags(_score_table(tm, df, args))
+    results = _in_flags(_score_table(tm, df, args, recordings))
     if args.json:
         print(json.dumps(results, indent=1, allow_nan=False, default=str))
     elif args.csv:
