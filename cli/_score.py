@@ -30,7 +30,9 @@ def add_parser(sub) -> None:
                                     "channels (ring2.tan0: tangential acceleration, m/s^2, ring 2 rim at 0 deg; "
                                     "'planetvib inspect MODEL.skops' lists them) are named in a CSV, WAV, MATLAB "
                                     "or NPY file with --channel NAME=COLUMN:UNIT, which converts g, m/s^2 or "
-                                    "mm/s^2 to m/s^2; a file without them is refused with the exact options.")
+                                    "mm/s^2 to m/s^2; a file without them is refused with the exact options. "
+                                    "The features are computed in a second process while the model loads "
+                                    f"(set {SERIAL_ENV}=1 to compute them in this one, after it).")
     sc.add_argument("inputs", nargs="+", metavar="FILE", help="recordings to score")
     sc.add_argument("--model", required=True, metavar="MODEL.skops", help="a model from planetvib train")
     out = sc.add_mutually_exclusive_group()
