@@ -1,9 +1,12 @@
 """``planetvib score``: recordings scored with a trained detector, one verdict per file."""
 from __future__ import annotations
 
+import dataclasses
+import gc
 import importlib
 import json
 import sys
+from types import SimpleNamespace
 from pathlib import Path
 
 from planetvib.cli._args import _add_kinematics_args, _add_read_args, _kinematics, _read_options
@@ -104,9 +107,10 @@ def _freeze_at_exit() -> None:
     atexit.register(gc.freeze)
 
 
-#: What both halves of a score import (scikit-learn and the feature modules alike): imported before the
-#: fork, so that neither process imports them again (SciPy's statistics alone took 0.3-0.7 s).
-_SHARED = ("numpy", "pandas", "scipy.stats", "scipy.signal")
+#: What both halves of a score import (scikit-learn and the feature modules alike; the readers, which the
+#: features and the mesh-line check's read-ahead use): imported before the fork, so that neither process
+#: imports them again (SciPy's statistics alone took 0.3-0.7 s).
+_SHARED = ("numpy", "pandas", "scipy.stats", "scipy.signal", "threadpoolctl", "planetvib.data")
 #: Set (to anything but an empty string) to compute the features in the same process after the model has
 #: loaded, as before issue 18 (a system where forking is unwelcome; the tests compare both ways).
 SERIAL_ENV = "PLANETVIB_SCORE_SERIAL"
@@ -120,9 +124,13 @@ def _card_features(card: dict, args):
     from planetvib.detect._files import card_extraction
     from planetvib.features import feature_table
 
+    _imports_done()
     with threadpool_limits(limits=1):
-        return feature_table(args.inputs, progress=False, read_options=_read_options(args),
-                             **card_extraction(card, _kinematics(args)))
+        df, rep = feature_table(args.inputs, progress=False, read_options=_read_options(args),
+                                **card_extraction(card, _kinematics(args)))
+    # the report's fields as a plain object: unpickling a FeatureReport would import the feature stage
+    # (numba) in the parent, which never needs it (0.15-0.2 s of a cold score)
+    return df, SimpleNamespace(**dataclasses.asdict(rep))
 
 
 class _Forked:
@@ -233,10 +241,13 @@ def _model_and_features(args):
         card = None                                        # from_file tells what is wrong with it
     if card is None:
         tm = TrainedModel.from_file(args.model)
+        importlib.import_module("planetvib.features")
+        _imports_done()
         return (tm, *tm.feature_table(args.inputs, read_options=_read_options(args), kinematics=_kinematics(args)),
                 None)
     for name in _SHARED:                                   # imported once, before the fork, for both halves
         importlib.import_module(name)
+    gc.freeze()                                            # the child's collections leave the parent's pages alone
     job = _Forked(lambda: _card_features(card, args))
     try:
         tm = TrainedModel.from_file(args.model)
@@ -245,7 +256,22 @@ def _model_and_features(args):
         raise
     # while the child may still be at work: the few files' signals for the mesh-line check
     recordings = _read_ahead(args) if job.pid is not None else None
+    if job.pid is not None:
+        _imports_done()
     return (tm, *job.result(), recordings)
+
+
+def _imports_done() -> None:
+    """The cyclic garbage collector back on, after the imports and the model's loading, which ran without it
+    (:func:`_cmd_score`), everything alive until now frozen (:func:`gc.freeze`: no later collection walks it).
+
+    Importing scikit-learn, SciPy, pandas and numba makes some 200 000 long-lived objects, and the
+    collector, triggered by their allocations, walks them again and again: 0.4 s of a 2.5 s cold
+    ``score`` (``bench/cold_score.py``).  This is the recipe of the :mod:`gc` documentation for a process
+    that forks (``gc.disable`` early, ``gc.freeze`` before the fork, the collector back on in the child).
+    The features are computed with the collector on, so memory stays bounded over many files."""
+    gc.freeze()
+    gc.enable()
 
 
 #: ``score`` of at most this many files reads their signals for the mesh-line check while the features are
@@ -275,9 +301,13 @@ def _read_ahead(args) -> dict | None:
 
 @command("score")
 def _cmd_score(args) -> int:
-    from planetvib.detect import scores_frame
     _freeze_at_exit()
-    tm, df, rep, recordings = _model_and_features(args)
+    gc.disable()                                           # until the imports are done: _imports_done
+    try:
+        tm, df, rep, recordings = _model_and_features(args)
+    finally:
+        gc.enable()
+    from planetvib.detect import scores_frame
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep)
     for f, why in rep.skipped:
