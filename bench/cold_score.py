@@ -35,10 +35,32 @@ skops.io``, which imported every module of scikit-learn to list its estimators, 
 0.7-2.9 -> 0.5 (``TrainedModel.feature_table``); skops' audit made once instead of twice, 0.1-0.2; the
 lazy ``planetvib.detect`` (PEP 562) and the learners imported in their factories: not measurable (the
 modules scoring needs, scikit-learn's base, model selection and linear models, bring most of the rest).
-What remains, idle to loaded: numpy and pandas 0.35-0.5, SciPy's statistics imported by scikit-learn
-0.55-0.9 (its docstrings are rewritten at import), scikit-learn and the detect modules 0.15-0.3, skops
-0.2-0.5 (its default list of SciPy ufuncs searches every loaded module for each), the model's
-construction 0.4-0.6, the features 0.5-0.8 (numba's cached kernels, some 0.25 of it), the verdict 0.05-0.1.
+What remained then, idle to loaded: numpy and pandas 0.35-0.5, SciPy's statistics imported by
+scikit-learn 0.55-0.9 (its docstrings are rewritten at import), scikit-learn and the detect modules
+0.15-0.3, skops 0.2-0.5 (its default list of SciPy ufuncs searches every loaded module for each), the
+model's construction 0.4-0.6 (most of it importing the feature stage to find a feature's channel), the
+features 0.5-0.8 (numba's cached kernels, some 0.25 of it), the verdict 0.05-0.1.
+
+Measured again (issue 18's last session, 2026-12-25, AMD EPYC, 2 cores, idle: load 0.1-0.8, two CPU-bound
+processes ran side by side at full speed; the demo's model of that session, 647 features; ``--runs 7``,
+each cold run followed by one with ``PLANETVIB_SCORE_SERIAL=1``)::
+
+                                                      cold, forked    cold, one process   ratio
+    7165a09 (features in a forked child)              2.08 s          2.09 s              0.99
+    after (the collector off during the imports)      1.67 s          1.79 s              0.94
+    warm, in-process: score_files 0.16 s, score_table of the table 0.06 s
+
+What each change took off: the feature stage no longer imported to find a feature's channel
+(``vocab.FEATURE_HEADS``), 0.45 s out of the model's loading (the features import it anyway, so a
+one-process score gained nothing by it; a forked one needs it, else the parent imports numba too); the
+feature report sent back as plain fields (unpickling a ``FeatureReport`` imported the feature stage in
+the parent), 0.15-0.2 s; the cyclic garbage collector off during the imports and the model's loading,
+everything then alive frozen (``cli/_score._imports_done``), 0.3-0.4 s.  The forked child alone buys
+little (0.99 before the collector's change, 0.94 after): it runs the features some 40 % slower than one
+process does (the two processes share the caches and the memory bus, and the child's first writes copy
+the parent's pages), and the parent's half (scikit-learn, skops, the model, 0.5 s) is shorter than the
+child's (numba, the feature modules, the features of the file, 0.7-1.0 s).  On a loaded machine (no
+free core) both take 2.7-3.4 s.
 """
 from __future__ import annotations
 
