@@ -247,7 +247,8 @@ def _model_and_features(args):
                 None)
     for name in _SHARED:                                   # imported once, before the fork, for both halves
         importlib.import_module(name)
-    gc.freeze()                                            # the child's collections leave the parent's pages alone
+    if not gc.isenabled():
+        gc.freeze()                                        # the child's collections leave the parent's pages alone
     job = _Forked(lambda: _card_features(card, args))
     try:
         tm = TrainedModel.from_file(args.model)
@@ -269,9 +270,11 @@ def _imports_done() -> None:
     collector, triggered by their allocations, walks them again and again: 0.4 s of a 2.5 s cold
     ``score`` (``bench/cold_score.py``).  This is the recipe of the :mod:`gc` documentation for a process
     that forks (``gc.disable`` early, ``gc.freeze`` before the fork, the collector back on in the child).
-    The features are computed with the collector on, so memory stays bounded over many files."""
-    gc.freeze()
-    gc.enable()
+    The features are computed with the collector on, so memory stays bounded over many files.  Only in a
+    new process (:func:`_cmd_score` turns the collector off only there): nothing is frozen while it is on."""
+    if not gc.isenabled():
+        gc.freeze()
+        gc.enable()
 
 
 #: ``score`` of at most this many files reads their signals for the mesh-line check while the features are
@@ -302,11 +305,14 @@ def _read_ahead(args) -> dict | None:
 @command("score")
 def _cmd_score(args) -> int:
     _freeze_at_exit()
-    gc.disable()                                           # until the imports are done: _imports_done
+    cold = "sklearn" not in sys.modules      # a new process; a program that calls main() keeps its collector
+    if cold:
+        gc.disable()                                       # until the imports are done: _imports_done
     try:
         tm, df, rep, recordings = _model_and_features(args)
     finally:
-        gc.enable()
+        if cold:
+            gc.enable()
     from planetvib.detect import scores_frame
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep)

@@ -349,3 +349,30 @@ def test_the_vocabularys_feature_heads_are_the_feature_stages_and_scoring_does_n
         "tm.score_table(tiny_table())\n"
         "print('planetvib.features' in sys.modules, 'numba' in sys.modules)")
     assert out.splitlines()[-1] == "False False"
+
+
+def test_score_called_in_a_running_program_leaves_its_garbage_collector_as_it_was(saved_model, recordings, capsys):
+    """The collector is turned off (then its survivors frozen) only in a new process; a program that has
+    already imported scikit-learn and calls main() keeps its collector on and nothing frozen."""
+    import gc
+
+    import sklearn  # noqa: F401 - a running program that has the learners already
+
+    from planetvib.cli.main import main
+    frozen = gc.get_freeze_count()
+    code = main(["score", str(recordings[0]), "--model", str(saved_model), "--sample-rate", str(RATE)])
+    capsys.readouterr()
+    assert code == 0
+    assert gc.isenabled() and gc.get_freeze_count() == frozen
+
+
+def test_a_cold_score_turns_the_collector_back_on_and_freezes_what_the_imports_made(saved_model, recordings):
+    out = in_new_process(
+        "import gc, sys\n"
+        "from planetvib.cli.main import main\n"
+        f"code = main(['score', {str(recordings[0])!r}, '--model', {str(saved_model)!r}, '--sample-rate', "
+        f"'{RATE}'])\n"
+        "print(code, gc.isenabled(), gc.get_freeze_count() > 10000)")
+    lines = out.splitlines()
+    assert lines[0].startswith("file") and "quiet.csv" in lines[1]        # the verdict table
+    assert lines[-1] == "0 True True"
