@@ -33,13 +33,17 @@ from ._extract import FAMILIES, extract_features
 
 __all__ = ["feature_table", "write_feature_table", "save_features", "FeatureReport", "warm_kernels"]
 
-#: Rows (windows) per row group of a table written by :func:`write_feature_table`, at least (whole files
-#: go into a group until it has this many): the parent holds one group's rows at once (about 35 MB
-#: of ~1,000 float32 features), and the file's footer, which the writer keeps until it closes, has one
-#: entry per group and column (with 64 one-window files a group it grew by 26 MB per 1,000 files).
-ROWS_PER_ROW_GROUP = 8192
-#: Rows of a chunk of a row group as it is assembled (:class:`_RowGroup`): a block of the features' values
-#: (5.5 MB for ~700 float64 features), the most rows a merge of the other columns' tables copies at once.
+#: The writer's memory per column chunk of the file it writes (:func:`write_feature_table`), kept until it
+#: closes (the footer's entry of each row group and column): 0.55-0.6 MB more per row group of 701 float64
+#: columns, whatever its rows (50 to 2,000), with pyarrow 27's ``ParquetWriter``, about 800 bytes a chunk.
+FOOTER_BYTES_PER_COLUMN_CHUNK = 800
+#: The parent's memory per value of a row group as it is assembled: a float64 feature in the group's blocks
+#: (:class:`_RowGroup`; the few other columns, file name and labels, are a little more, 8.6 bytes a value on
+#: average over a window table's ~700 columns).
+GROUP_BYTES_PER_VALUE = 8
+#: Rows of a chunk of a row group as it is assembled (:class:`_RowGroup`), at most: a block of the features'
+#: values (5.5 MB for ~700 float64 features; a smaller group's blocks have its rows), the most rows a merge of
+#: the other columns' tables copies at once.
 ROWS_PER_CHUNK = 1024
 #: A feature run of at least this many files to compute says first about how long it will take (with a progress
 #: bar), from the time of its first file.
@@ -276,8 +280,11 @@ def _known_suffixes() -> tuple[str, ...]:
 _MANIFEST_ONLY = ("status", "error", "bytes")
 
 
-#: Manifest rows turned into Python values at a time (the parent never holds every row's labels as a dict).
-MANIFEST_ROWS_PER_SLICE = 1024
+#: Manifest rows turned into Python values at a time (the parent never holds every row's labels as a dict): a
+#: slice's dicts are ~1.1 kB a row of a generated dataset's 20 columns, held while the tasks are taken from it
+#: (slices of 1,024 rows left 1 MB more in the parent of a run of 5,000 files than 128; those cost 10 ms more a
+#: walk over 5,000 rows).
+MANIFEST_ROWS_PER_SLICE = 128
 
 
 class _Inputs:
@@ -329,33 +336,42 @@ def _read_manifest(manifest: Path) -> pd.DataFrame:
 
     Read through the system allocator: pyarrow's default (mimalloc) kept
     the memory of decoding its text columns, 18 MB for a manifest of 5,000
-    runs (4 MB so), for the rest of the process."""
+    runs (4 MB so), for the rest of the process.  Its ``file`` column is
+    made the runs' paths here, once (a relative one joined to the folder):
+    :mod:`pathlib` interns every name it parses, and parsing each run's
+    name at every walk over the inputs (three) and the parts' at both
+    passes of the table made the interpreter's table of interned strings
+    grow by 1.9 MB between 500 and 5,000 runs."""
     import pyarrow as pa
 
     pool = pa.default_memory_pool()
     pa.set_memory_pool(pa.system_memory_pool())
     try:
-        table = pd.read_parquet(manifest)
-    except Exception as exc:  # pyarrow raises several types for a damaged file
-        raise RecordingError(manifest, f"unreadable dataset manifest: {exc}") from None
+        try:
+            table = pd.read_parquet(manifest)
+        except Exception as exc:  # pyarrow raises several types for a damaged file
+            raise RecordingError(manifest, f"unreadable dataset manifest: {exc}") from None
+        if "file" not in table.columns:
+            raise RecordingError(manifest, "the manifest has no 'file' column")
+        table["file"] = [str(f if f.is_absolute() else manifest.parent / f)
+                         for f in (Path(str(x)) for x in table["file"])]
     finally:
         pa.set_memory_pool(pool)
-    if "file" not in table.columns:
-        raise RecordingError(manifest, "the manifest has no 'file' column")
     return table
 
 
 def _manifest_item(folder: Path, row: dict) -> tuple[str, dict, str]:
-    """``(file, labels, reason to skip or "")`` of one manifest row (a dict of its columns)."""
-    f = Path(str(row.pop("file")))
-    if not f.is_absolute():
-        f = folder / f
+    """``(file, labels, reason to skip or "")`` of one manifest row (a dict of its columns; its file a path, or
+    relative to ``folder``)."""
+    f = str(row.pop("file"))
+    if not os.path.isabs(f):                    # :func:`_read_manifest` made them paths already
+        f = str(folder / f)
     status = row.get("status")
     reason = "" if status in (None, "done") else f"the manifest says status {status!r}"
     if row.get("error"):
         reason += f" ({row['error']})"
     labels = {k: v for k, v in row.items() if k not in _MANIFEST_ONLY and not _missing(v)}
-    return str(f), labels, reason
+    return f, labels, reason
 
 
 def _recordings_in(folder: Path) -> list[str]:
@@ -601,7 +617,7 @@ def write_feature_table(
     labels=None,
     read_options: Mapping[str, Any] | None = None,
     checkpoint: str | os.PathLike | None = None,
-    rows_per_row_group: int = ROWS_PER_ROW_GROUP,
+    rows_per_row_group: int | None = None,
     attrs: Mapping[str, Any] | None = None,
     write_empty: bool = True,
     **options,
@@ -619,11 +635,19 @@ def write_feature_table(
     parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row group
     of whole files holding at least ``rows_per_row_group`` rows, under the
     union of their columns (a column a file lacks is null there), written to
-    a temporary name and renamed into place.  The parent's memory so holds
-    one row group, whatever the number of files: with the default groups
-    its peak stops growing once a group is full (8,192 one-window files;
-    ``bench/features_memory.py``).  ``pandas.read_parquet(path)`` gives the
-    table :func:`feature_table` returns, ``attrs`` included.
+    a temporary name and renamed into place.  The parent holds one row group
+    as it is assembled, and the writer the footer's entry of every group
+    and column until it closes (about 0.8 kB each): by default a group has
+    about ``10 sqrt(n)`` of the table's ``n`` rows, the size that makes the
+    sum of the two least, so that the peak grows as the square root of the
+    rows (``_rows_per_group``; with a fixed size it grew as the rows, either
+    the group's or the footer's).  The table's ``attrs`` (the report, about
+    0.16 kB a file) are added to the footer once, with the last rows; the
+    file stores no Arrow schema (which would hold them a second time): its
+    text columns read back in pyarrow as ``string``, not ``large_string``,
+    and ``pandas.read_parquet(path)`` gives the table :func:`feature_table`
+    returns, ``attrs`` included.  ``bench/features_memory.py`` measures the
+    parent's peak against the number of files.
 
     Parameters
     ----------
@@ -635,8 +659,9 @@ def write_feature_table(
         The folder of the parts, kept for a resumed run (``planetvib
         features`` keeps it beside its output); default a temporary folder
         beside ``path``, removed once the table is written.
-    rows_per_row_group : int
-        >= 1 (:data:`ROWS_PER_ROW_GROUP`).
+    rows_per_row_group : int, optional
+        >= 1; default (None) about ``10 sqrt(n)`` for a table of ``n`` rows
+        (224 rows for 500, 708 for 5,000, 3,163 for 100,000).
     attrs : mapping, optional
         Added to the table's ``attrs`` (``planetvib features`` stores the
         extraction options there, for scoring).
@@ -687,8 +712,9 @@ def write_feature_table(
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise ConfigError("path", str(target), "a file in an existing folder", hint=f"create {folder} first")
-    if isinstance(rows_per_row_group, bool) or not isinstance(rows_per_row_group, int) or rows_per_row_group < 1:
-        raise ConfigError("rows_per_row_group", rows_per_row_group, "an integer >= 1")
+    if rows_per_row_group is not None and (isinstance(rows_per_row_group, bool)
+                                           or not isinstance(rows_per_row_group, int) or rows_per_row_group < 1):
+        raise ConfigError("rows_per_row_group", rows_per_row_group, "an integer >= 1, or None (chosen from the rows)")
     inputs, user, report = _plan(paths, labels=labels, options=options, jobs=jobs, scheduler=scheduler)
     own = checkpoint is None
     parts = folder / f".{target.name}.parts-{os.getpid()}" if own else Path(os.fspath(checkpoint))
@@ -703,11 +729,14 @@ def write_feature_table(
                        read_options=read_options, options=options, checkpoint=parts, keep=keep,
                        parts_by_worker=scheduler is None)
         order = _collect(inputs, results, report)
+        del inputs                                     # the manifests' tables: not needed to write the table
         if order or write_empty:
-            files = _Walk(lambda: (parts / f"{results.part_name(i)}.parquet" for i in order), len(order))
+            # the parts' paths as text: pathlib would intern each name (see _read_manifest)
+            files = _Walk(lambda: (os.path.join(parts, f"{results.part_name(i)}.parquet") for i in order),
+                          len(order))
             _stream_parts(files, target, feature_cols=_feature_order(results, order),
                           attrs={**_table_attrs(results, order, report), **dict(attrs or {})},
-                          rows_per_group=rows_per_row_group)
+                          rows_per_group=rows_per_row_group or _rows_per_group(report.n_windows))
     finally:
         if own:
             shutil.rmtree(parts, ignore_errors=True)
@@ -728,6 +757,33 @@ class _Walk:
 
     def __len__(self) -> int:
         return self.n
+
+
+def _rows_per_group(n_rows: int) -> int:
+    """The rows of a row group that make the parent's peak while it writes a table of ``n_rows`` rows least.
+
+    The parent holds one group as it is assembled, ``v`` bytes a value
+    (:data:`GROUP_BYTES_PER_VALUE`), and the writer every group's footer
+    entries until it closes, ``m`` bytes a column chunk
+    (:data:`FOOTER_BYTES_PER_COLUMN_CHUNK`): with ``C`` columns and groups
+    of ``R`` rows, ``C (v R + m n_rows / R)``.  The sum of two terms whose
+    product does not depend on ``R`` is least where they are equal (the
+    inequality of arithmetic and geometric means), at
+    ``R = sqrt(m n_rows / v)``, and is then ``2 C sqrt(m v n_rows)``: the
+    peak grows as the square root of the rows, whatever the columns (a
+    fixed ``R`` made it grow as the rows, either the group's or the
+    footer's).  About ``10 sqrt(n_rows)``: 224 rows for 500, 708 for 5,000,
+    3,163 for 100,000.
+
+    Examples
+    --------
+    >>> from planetvib.features._table import _rows_per_group
+    >>> [_rows_per_group(n) for n in (0, 1, 500, 5000, 100_000)]
+    [1, 10, 224, 708, 3163]
+    """
+    import math
+
+    return max(1, math.ceil(math.sqrt(FOOTER_BYTES_PER_COLUMN_CHUNK * n_rows / GROUP_BYTES_PER_VALUE)))
 
 
 def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, rows_per_group: int) -> None:
@@ -757,18 +813,24 @@ def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, 
     names = [n for n in unified.names if n not in features] + [n for n in feature_cols if n in unified.names]
     schema = pa.schema([unified.field(n) for n in names])
     with atomic_path(target) as tmp:
-        with pq.ParquetWriter(tmp, schema.with_metadata(_attrs_metadata(attrs))) as writer:
-            group = _RowGroup(schema)
+        # the attrs (the report: ~0.16 kB a file) go into the footer once, as the last rows are written; in the
+        # schema the writer kept them from the start, twice (the second time in the Arrow schema it stores,
+        # which would also restore string columns as large_string rather than string: the same frame in pandas)
+        with pq.ParquetWriter(tmp, schema, store_schema=False) as writer:
+            block = min(ROWS_PER_CHUNK, rows_per_group)
+            group = _RowGroup(schema, block)
             for f in files:
                 group.add(_read_part(f))
                 if group.rows >= rows_per_group:
                     writer.write_table(group.table(), row_group_size=group.rows)
-                    group = _RowGroup(schema)
+                    group = _RowGroup(schema, block)
             if group.rows:
                 writer.write_table(group.table(), row_group_size=group.rows)
+            del group
+            writer.add_key_value_metadata(_attrs_metadata(attrs))
 
 
-def _read_part(path: Path):
+def _read_part(path: str | Path):
     """A part file's table, without its metadata (one file of a few rows: no read-ahead, no threads, which made
     reading it four times slower)."""
     import pyarrow.parquet as pq
@@ -790,10 +852,11 @@ class _RowGroup:
     kept as tables merged by :class:`_Tables`.
     """
 
-    def __init__(self, schema):
+    def __init__(self, schema, block_rows: int | None = None):
         import pyarrow as pa
 
         self.schema = schema
+        self.block_rows = block_rows or ROWS_PER_CHUNK
         self.dense = {f.name: k for k, f in enumerate(f for f in schema if f.type == pa.float64())}
         self.other_schema = pa.schema([f for f in schema if f.name not in self.dense])
         self.blocks: list[_Block] = []
@@ -809,8 +872,8 @@ class _RowGroup:
         missing = sorted(set(self.dense.values()) - {k for k, _ in cols})
         start = 0
         while start < n:
-            if not self.blocks or self.blocks[-1].used == ROWS_PER_CHUNK:
-                self.blocks.append(_Block(len(self.dense)))
+            if not self.blocks or self.blocks[-1].full:
+                self.blocks.append(_Block(len(self.dense), self.block_rows))
             start += self.blocks[-1].fill(cols, missing, start, n - start)
         self.rows += n
 
@@ -830,19 +893,24 @@ class _RowGroup:
 
 
 class _Block:
-    """:data:`ROWS_PER_CHUNK` rows of a row group's float64 columns: ``values[k]`` is column ``k``'s row."""
+    """``rows`` rows (at most :data:`ROWS_PER_CHUNK`) of a row group's float64 columns: ``values[k]`` is column
+    ``k``'s row."""
 
-    def __init__(self, n_columns: int):
-        self.values = np.empty((n_columns, ROWS_PER_CHUNK))
-        self.mask = None                 # (n_columns, ROWS_PER_CHUNK) bool, True where null; once there is one
+    def __init__(self, n_columns: int, rows: int | None = None):
+        self.values = np.empty((n_columns, rows or ROWS_PER_CHUNK))
+        self.mask = None                 # (n_columns, rows) bool, True where null; once there is one
         self.used = 0
+
+    @property
+    def full(self) -> bool:
+        return self.used == self.values.shape[1]
 
     def fill(self, cols, missing, start: int, n: int) -> int:
         """Copy rows ``start:start + n`` of ``cols`` (``(k, ChunkedArray)``) in, as many as fit; ``missing``:
         the columns the part lacks (null).  Returns the rows copied."""
         import pyarrow as pa
 
-        take = min(n, ROWS_PER_CHUNK - self.used)
+        take = min(n, self.values.shape[1] - self.used)
         at = slice(self.used, self.used + take)
         for k, col in cols:
             col = col.slice(start, take)

@@ -4,16 +4,21 @@ The pieces ``write_feature_table`` keeps memory flat with, each checked
 against what it replaces: the manifest's rows turned into labels a slice at
 a time (the same values as the whole table's), the tasks taken from a
 generator as the executor needs them, a worker writing its file's part
-itself, a row group assembled from few tables; and, with the extraction
-stubbed out, the parent's Python memory over 300 and 3,000 files.
+itself, a row group assembled from few tables, of the rows that make the
+group held plus the writer's footer least (about the square root of the
+table's rows), the attrs stored once; and, with the extraction stubbed out,
+the parent's Python memory over 200 and 2,000 files.
 """
 from __future__ import annotations
 
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
 
 import planetvib.features._table as T
 from planetvib._executor import run_tasks
@@ -88,9 +93,11 @@ def test_a_worker_writes_its_files_part_and_sends_back_only_its_shape(tmp_path):
     pd.testing.assert_frame_equal(rows, df)
 
 
-def test_a_row_group_is_the_concatenation_of_its_parts(monkeypatch):
+@pytest.mark.parametrize("block_rows", [None, 10])
+def test_a_row_group_is_the_concatenation_of_its_parts(monkeypatch, block_rows):
     """Its features' values in blocks, the other columns in few tables: the same table as the parts, conformed
-    and concatenated (nulls where a part lacks a column or has one, NaN kept a value, an integer cast)."""
+    and concatenated (nulls where a part lacks a column or has one, NaN kept a value, an integer cast); the
+    blocks of ROWS_PER_CHUNK rows, or of a smaller group's rows."""
     monkeypatch.setattr(T, "ROWS_PER_CHUNK", 64)
     schema = pa.schema([("file", pa.string()), ("window", pa.int64()), ("a", pa.float64()), ("b", pa.float64())])
     rng = np.random.default_rng(0)
@@ -105,7 +112,7 @@ def test_a_row_group_is_the_concatenation_of_its_parts(monkeypatch):
             cols["a"] = pa.array([None] + list(rng.normal(size=n - 1)), pa.float64())  # a null in a column
         parts.append(pa.table(cols))
         start += n
-    group = T._RowGroup(schema)
+    group = T._RowGroup(schema, block_rows)
     for t in parts:
         group.add(t)
     want = pa.concat_tables([T._conform(t, schema) for t in parts])
@@ -116,7 +123,9 @@ def test_a_row_group_is_the_concatenation_of_its_parts(monkeypatch):
         assert got.column(name).is_null().equals(want.column(name).is_null())
     assert got.column("a").null_count > 0 and got.column("b").null_count > 0
     assert np.isnan(got.column("b").to_numpy()).sum() > got.column("b").null_count  # NaN values, not nulls
-    assert len(group.blocks) == -(-start // 64) and len(group.others.tables) <= 2 * np.log2(64) + 2
+    rows = block_rows or 64
+    assert len(group.blocks) == -(-start // rows) and {b.values.shape[1] for b in group.blocks} == {rows}
+    assert len(group.others.tables) <= 2 * np.log2(64) + 2
 
 
 def test_a_few_tables_keep_their_rows_in_order(monkeypatch):
@@ -128,6 +137,47 @@ def test_a_few_tables_keep_their_rows_in_order(monkeypatch):
         assert len(tables.tables) <= start / 32 + 2 * np.log2(64) + 2
     assert tables.table().column("i").to_pylist() == list(range(start))
     assert max(len(t) for t in tables.tables) == 200                          # a big part stays as it is
+
+
+def test_a_row_group_has_the_rows_that_make_the_parents_peak_least():
+    """The group held (v bytes a value) plus the footer the writer keeps (m bytes a column chunk), per column:
+    v R + m n / R, least at the rows _rows_per_group gives (against every R up to 4 times it)."""
+    v, m = T.GROUP_BYTES_PER_VALUE, T.FOOTER_BYTES_PER_COLUMN_CHUNK
+    for n in (1, 7, 500, 5000, 123_456):
+        best = T._rows_per_group(n)
+        cost = [v * r + m * n / r for r in range(1, 4 * best + 2)]
+        assert cost[best - 1] <= min(cost) * 1.001, (n, best, 1 + int(np.argmin(cost)))
+
+
+def _tiny_parts(monkeypatch):
+    """The extraction stubbed: each task's worker writes a part of one row (two features) and sends back its
+    shape, as _one does."""
+    families = {"computed": ["time"], "skipped": {}}
+
+    def one(task):
+        i, file, _, _, _, (folder, name, _) = task
+        df = pd.DataFrame({"file": [file], "window": [0], "t_start_s": [0.0], "seed": [i % 7],
+                           "acc.rms": [0.1 * i], "acc.kurtosis": [3.0 + i]})
+        df.attrs = {"families": families, "features": ["acc.rms", "acc.kurtosis"]}
+        T._write_part(Path(folder), name, df, [])
+        return T._Saved.of(df), "", []
+
+    monkeypatch.setattr(T, "_one", one)
+
+
+def test_the_table_of_many_files_is_written_in_groups_of_about_the_square_root_of_its_rows(tmp_path, monkeypatch):
+    _tiny_parts(monkeypatch)
+    folder = _manifest(tmp_path / "ds", 153)                 # 3 runs not done: 150 files of one row
+    out = tmp_path / "f.parquet"
+    report = T.write_feature_table([folder], out, progress=False)
+    meta = pq.ParquetFile(out).metadata
+    assert report.n_ok == 150 and T._rows_per_group(150) == 123
+    assert [meta.row_group(g).num_rows for g in range(meta.num_row_groups)] == [123, 27]
+    # the attrs once in the footer, no Arrow schema beside them (that held them a second time)
+    assert list(meta.metadata) == [b"PANDAS_ATTRS"]
+    back = pd.read_parquet(out)
+    assert back.attrs["report"]["n_ok"] == 150 and len(back.attrs["report"]["families"]) == 150
+    assert back["acc.rms"].tolist() == [0.1 * i for i in range(153) if i % 50 != 9]
 
 
 def _python_peak(tmp_path, n) -> float:

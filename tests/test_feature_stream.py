@@ -9,7 +9,7 @@ import pytest
 
 from planetvib.data import write_recording
 from planetvib.errors import ConfigError
-from planetvib.features._table import feature_table, write_feature_table
+from planetvib.features._table import _rows_per_group, feature_table, write_feature_table
 from planetvib.sim import Scenario, simulate
 
 
@@ -33,7 +33,7 @@ def in_memory(mixed_folder):
     return feature_table([mixed_folder], progress=False)
 
 
-@pytest.mark.parametrize("per_group", [1, 2, 8192])
+@pytest.mark.parametrize("per_group", [1, 2, 8192, None])
 def test_the_streamed_table_is_the_in_memory_table(tmp_path, mixed_folder, in_memory, per_group):
     want, want_report = in_memory
     out = tmp_path / "f.parquet"
@@ -43,6 +43,7 @@ def test_the_streamed_table_is_the_in_memory_table(tmp_path, mixed_folder, in_me
     pd.testing.assert_frame_equal(got, want)
     assert got.attrs == want.attrs
     assert report.summary() == want_report.summary() and report.n_ok == 5 and len(report.skipped) == 1
+    per_group = per_group or _rows_per_group(5)                               # by default 23 for 5 rows
     assert pq.ParquetFile(out).metadata.num_row_groups == math.ceil(5 / per_group)      # one window a file
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.parquet"]       # no parts, no temporary left
 
