@@ -33,6 +33,11 @@ parent's peak RSS 376.6 / 466.9 MiB at 500 / 5,000 files with ``--jobs 1`` (+20.
 413.8 / 918.4 MiB with ``--jobs 2`` (+112.1 MiB per 1,000 files: the workers' results, each file's rows,
 queued in the parent faster than it wrote them to the checkpoint).
 
+Measured again (2026-12-25, same machine, the defaults): at 51b0b8a 349.8 / 391.7 MiB with ``--jobs 1``
+(+9.3 MiB per 1,000 files), 326.1 / 372.1 MiB with ``--jobs 2`` (+10.2), 326.7 / 342.2 MiB with groups of 500
+rows (+3.5); after 9181c57 (row groups of about ``10 sqrt(n)`` rows, the attrs written into the footer once)
+340.8 / 353.5 MiB (+2.8), 321.3 / 335.1 MiB (+3.1), 322.5 / 335.2 MiB (+2.8).
+
 Run::
 
     python bench/features_memory.py [--files 500,5000] [--jobs 1,2] [--folder DIR] [--group-rows K] [--table]
