@@ -33,10 +33,34 @@ parent's peak RSS 376.6 / 466.9 MiB at 500 / 5,000 files with ``--jobs 1`` (+20.
 413.8 / 918.4 MiB with ``--jobs 2`` (+112.1 MiB per 1,000 files: the workers' results, each file's rows,
 queued in the parent faster than it wrote them to the checkpoint).
 
-Measured again (2026-12-25, same machine, the defaults): at 51b0b8a 349.8 / 391.7 MiB with ``--jobs 1``
-(+9.3 MiB per 1,000 files), 326.1 / 372.1 MiB with ``--jobs 2`` (+10.2), 326.7 / 342.2 MiB with groups of 500
-rows (+3.5); after 9181c57 (row groups of about ``10 sqrt(n)`` rows, the attrs written into the footer once)
-340.8 / 353.5 MiB (+2.8), 321.3 / 335.1 MiB (+3.1), 322.5 / 335.2 MiB (+2.8).
+Measured again (2026-12-25, AMD EPYC, shared, ``python bench/features_memory.py --group-rows 500``), peak RSS
+at 500 / 5,000 files, wall time:
+
+============================  ===========================  ============================
+                              commit 51b0b8a               9181c57 (groups ~10 sqrt(n))
+============================  ===========================  ============================
+``--jobs 1``                  349.8 / 391.7 MiB (+9.31)    340.8 / 353.5 MiB (+2.83)
+                              39.7 / 650.8 s               21.6 / 258.9 s
+``--jobs 2``                  326.1 / 372.1 MiB (+10.22)   321.3 / 335.1 MiB (+3.05)
+                              49.2 / 441.1 s               17.5 / 179.7 s
+groups of 500 rows, jobs 2    326.7 / 342.2 MiB (+3.45)    322.5 / 335.2 MiB (+2.82)
+                              35.8 / 258.1 s               18.6 / 236.4 s
+============================  ===========================  ============================
+
+(+ MiB per 1,000 files.)  The wall times of the first column were taken with a diagnostic run of 5,000 files
+beside them, those of the second on a quieter machine: they compare only within a column.  The part that
+changed, writing the table from 5,000 parts (``_stream_parts`` alone, the same parts): 111-139 s before, 115-119
+s after, its peak 299 MiB before, 268 MiB after.  What grew at 51b0b8a, with the default groups of 8,192 rows:
+the one row group, 5,000 rows of ~700 float64 values (27 MB; +6 MiB per 1,000 files); the table's attrs (the
+report, 0.16 kB a file) held from the start in the schema and again in the Arrow schema the writer stores
+(4-8 MB at 5,000 files); the interpreter's table of interned strings, which pathlib's parsing of every run's
+name at each walk over the inputs made double (1.9 MB, from ~10,000 names parsed); slices of 1,024 manifest rows
+as dicts (1 MB).  What grows now, between 500 and 5,000 files (a run of each with ``--jobs 2``, the parent's
+RSS at its phases): the row group (224 -> 708 rows, +2.6 MB) and the footer the writer keeps, ~0.8 kB a row
+group and column (3 -> 8 groups, +2.9 MB), together the least this writer allows for one parquet file
+(``planetvib.features._table._rows_per_group``: their sum grows as the square root of the rows); the manifest,
+read and kept while the files are computed (1.1 MB live and 2 MB of the allocator's holes at 5,000 runs, freed
+before the table is written but not given back); the report itself.  A single run's peak varies by 2-4 MiB.
 
 Run::
 
