@@ -1,13 +1,19 @@
 """``planetvib score``: recordings scored with a trained detector, one verdict per file."""
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import gc
 import importlib
 import json
+import os
+import pickle
+import signal
 import sys
-from types import SimpleNamespace
+import threading
+import warnings
 from pathlib import Path
+from types import SimpleNamespace
 
 from planetvib.cli._args import _add_kinematics_args, _add_read_args, _kinematics, _read_options
 from planetvib.cli._common import _nothing_readable, command
@@ -47,7 +53,6 @@ def add_parser(sub) -> None:
 
 def _file_columns(path, args) -> list[str] | None:
     """The signal columns of ``path`` as the readers see them without ``--channel`` (None if unreadable)."""
-    import warnings
     from planetvib.data import read_recording
     opts = {k: v for k, v in _read_options(args).items() if k not in ("channels", "channel_units")}
     try:
@@ -100,9 +105,6 @@ def _freeze_at_exit() -> None:
     ``bench/cold_score.py``).  The handler runs only when the process exits (not when ``main`` is called
     in a running program); what it skips is the collection of cycles whose memory the operating system
     reclaims anyway (stdout is still flushed, the other ``atexit`` handlers still run)."""
-    import atexit
-    import gc
-
     atexit.unregister(gc.freeze)
     atexit.register(gc.freeze)
 
@@ -119,15 +121,11 @@ SERIAL_ENV = "PLANETVIB_SCORE_SERIAL"
 def _card_features(card: dict, args):
     """The features of ``args.inputs`` as the model of ``card`` needs them (``TrainedModel.feature_table``,
     from the card alone: no scikit-learn is imported), with one BLAS thread."""
-    from threadpoolctl import threadpool_limits
+    from planetvib.detect._files import card_feature_table
 
-    from planetvib.detect._files import card_extraction
-    from planetvib.features import feature_table
-
+    importlib.import_module("planetvib.features")
     _imports_done()
-    with threadpool_limits(limits=1):
-        df, rep = feature_table(args.inputs, progress=False, read_options=_read_options(args),
-                                **card_extraction(card, _kinematics(args)))
+    df, rep = card_feature_table(card, args.inputs, read_options=_read_options(args), kinematics=_kinematics(args))
     # the report's fields as a plain object: unpickling a FeatureReport would import the feature stage
     # (numba) in the parent, which never needs it (0.15-0.2 s of a cold score)
     return df, SimpleNamespace(**dataclasses.asdict(rep))
@@ -148,9 +146,7 @@ class _Forked:
     """
 
     def __init__(self, fn):
-        import os
         self.fn, self.pid = fn, None
-        import threading
         if not hasattr(os, "fork") or os.environ.get(SERIAL_ENV) or threading.active_count() > 1:
             return                                        # a thread may hold a lock the child would need
         sys.stdout.flush()
@@ -173,9 +169,6 @@ class _Forked:
 
     @staticmethod
     def _send(w: int, fn) -> None:
-        import os
-        import pickle
-        import warnings
         with warnings.catch_warnings(record=True) as seen:  # told by the parent, in its own stderr
             try:
                 payload = (True, fn())
@@ -193,8 +186,6 @@ class _Forked:
 
     def result(self):
         """``fn()``'s value, or its exception raised here."""
-        import os
-        import pickle
         if self.pid is None:
             return self.fn()
         with os.fdopen(self.fd, "rb") as f:
@@ -206,7 +197,6 @@ class _Forked:
                    else f"exited with status {os.WEXITSTATUS(status)}")
             raise PlanetvibError(f"the feature process {how} before it sent the features back; score again "
                                  f"(or set {SERIAL_ENV}=1 to compute them in one process)")
-        import warnings
         ok, value, said = pickle.loads(data)
         for text, category, filename, lineno in said:
             warnings.warn_explicit(text, category, filename, lineno)
@@ -216,8 +206,6 @@ class _Forked:
 
     def cancel(self) -> None:
         """Stop the child (the parent failed first: its error is the one to tell)."""
-        import os
-        import signal
         if self.pid is not None:
             os.close(self.fd)
             try:
@@ -255,9 +243,9 @@ def _model_and_features(args):
     except BaseException:
         job.cancel()
         raise
-    # while the child may still be at work: the few files' signals for the mesh-line check
-    recordings = _read_ahead(args) if job.pid is not None else None
-    if job.pid is not None:
+    recordings = None
+    if job.pid is not None:          # while the child may still be at work: the signals for the mesh-line check
+        recordings = _read_ahead(args)
         _imports_done()
     return (tm, *job.result(), recordings)
 
@@ -285,7 +273,6 @@ READ_AHEAD_FILES = 4
 def _read_ahead(args) -> dict | None:
     """The recordings of ``args.inputs`` (at most :data:`READ_AHEAD_FILES` files, no folder), read as the
     mesh-line check would read them; a file that fails here is left to that check (and its reason)."""
-    import warnings
 
     paths = [Path(p) for p in args.inputs]
     if len(paths) > READ_AHEAD_FILES or not all(p.is_file() for p in paths):

@@ -886,7 +886,8 @@ def mesh_line_check(kset: dict, x, fs: float, speed_rad_s: float, *, sidebands: 
     gives the frequency where the mesh line is *found*.  Checked when the best match stands
     :data:`MESH_MIN_PROMINENCE` times above the floor; then in place when the pattern where expected
     matches, above the floor, at least :data:`MESH_MATCH_FRAC` as well, or the best scale is within the
-    tolerance (1 bin of the spectrum plus the speed ``spread``, relative, times the frequency).
+    tolerance (1 bin of the spectrum plus the speed ``spread``, relative, times the first harmonic's
+    highest line; the lines are read within the spread times the highest line of all).
 
     Parameters
     ----------
@@ -968,6 +969,7 @@ def mesh_line_check(kset: dict, x, fs: float, speed_rad_s: float, *, sidebands: 
         return d
     A = np.minimum((A[:, live] / floor[:, live]).mean(axis=1), MESH_LINE_CAP)
     tol_bins = 1 + int(float(spread) * lines.max() / df)        # whole bins the speed spread smears a line by
+    tol_hz = (1 + int(float(spread) * first.max() * f_c / df)) * df   # ... the first harmonic: where it is found
     scales, E = _pattern_match(A, df, lines, w, tol_bins, s_lo, s_hi, top)
     best = int(np.argmax(E))
     base = float(np.median(E))
@@ -975,14 +977,14 @@ def mesh_line_check(kset: dict, x, fs: float, speed_rad_s: float, *, sidebands: 
     prominence = float(E[best] / base) if base > 0 else float("inf")
     ratio = float(max(at_one - base, 0.0) / (E[best] - base)) if E[best] > base else 1.0
     d.update(found_mesh_hz=float(scales[best] * f_e), scale=float(scales[best]), match_ratio=ratio,
-             prominence=prominence, resolution_hz=df, tolerance_hz=tol_bins * df, lines=int(len(first)))
+             prominence=prominence, resolution_hz=df, tolerance_hz=tol_hz, lines=int(len(first)))
     if prominence < MESH_MIN_PROMINENCE:
         d["why"] = (f"no mesh pattern stands out of the spectrum (its best match is {prominence:.2f} times the "
                     f"spectrum's typical one, less than {MESH_MIN_PROMINENCE:g}): too short, too noisy, or "
                     "another machine")
         return d
     d["checked"] = True
-    d["in_place"] = bool(ratio >= MESH_MATCH_FRAC or abs(scales[best] - 1.0) * f_e <= tol_bins * df)
+    d["in_place"] = bool(ratio >= MESH_MATCH_FRAC or abs(scales[best] - 1.0) * f_e <= tol_hz)
     return d
 
 

@@ -305,6 +305,20 @@ def card_extraction(card: dict, kinematics=None) -> dict:
     return opts
 
 
+def card_feature_table(card: dict, paths, *, read_options=None, kinematics=None, progress: bool = False):
+    """:func:`planetvib.features.feature_table` of ``paths`` with the extraction options of ``card``
+    (:func:`card_extraction`), on one BLAS thread: ``TrainedModel.feature_table``, which the notes of
+    that method explain, from the card alone (no scikit-learn imported: ``planetvib score``'s feature
+    process)."""
+    from threadpoolctl import threadpool_limits
+
+    from planetvib.features import feature_table
+
+    with threadpool_limits(limits=1):
+        return feature_table(paths, progress=progress, read_options=read_options,
+                             **card_extraction(card, kinematics))
+
+
 def _no_estimators():
     """The stand-in for ``sklearn.utils.all_estimators`` while :func:`skops_io` imports skops (no estimator)."""
     return []

@@ -21,7 +21,8 @@ from . import _cv
 from ._candidates import CANDIDATES, DEFAULT_MODEL, make_classifier, make_regressor
 from ._domain import (DomainRules, domain_card, file_verdict, fit_domain, kinematics_check, kinematics_domain,
                       model_importance, speed_check, speed_domain, window_checks)
-from ._files import CARD_VERSION, FORMAT, card_extraction, card_path, load_bundle, sha256, skops_io
+from ._files import (CARD_VERSION, FORMAT, card_extraction, card_feature_table, card_path, load_bundle, sha256,
+                     skops_io)
 from ._patterns import PATTERN_LABELS, PatternRegressor, class_edges
 from ._sensors import describe_channel, describe_encoder, missing_features_error, sensor_columns, sensor_needs
 from ._speed import run_speeds
@@ -327,14 +328,9 @@ class TrainedModel:
         them with ``cpu_count // N`` threads per worker (joblib's loky
         workers), one on two cores with two jobs.
         """
-        from threadpoolctl import threadpool_limits
-
-        from planetvib.features import feature_table
-
         _check_paths(paths)
-        with threadpool_limits(limits=1):
-            return feature_table(paths, progress=progress, read_options=read_options,
-                                 **self.extraction_options(kinematics))
+        return card_feature_table(self.card, paths, read_options=read_options, kinematics=kinematics,
+                                  progress=progress)
 
     def score_files(self, paths, *, read_options=None, kinematics=None, progress=False) -> list[dict]:
         """Per-file verdicts of recordings: their features (:meth:`feature_table`), then :meth:`score_table`.

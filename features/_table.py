@@ -896,8 +896,8 @@ class _Block:
     """``rows`` rows (at most :data:`ROWS_PER_CHUNK`) of a row group's float64 columns: ``values[k]`` is column
     ``k``'s row."""
 
-    def __init__(self, n_columns: int, rows: int | None = None):
-        self.values = np.empty((n_columns, rows or ROWS_PER_CHUNK))
+    def __init__(self, n_columns: int, rows: int):
+        self.values = np.empty((n_columns, rows))
         self.mask = None                 # (n_columns, rows) bool, True where null; once there is one
         self.used = 0
 
