@@ -247,8 +247,13 @@ def _parse_bins(text):
 
 def _read_features(path):
     import pandas as pd
+    from planetvib.features._table import is_feature_folder_file
     p = Path(path)
-    if not p.is_file():
+    if p.is_dir():
+        if not any(is_feature_folder_file(q.name) for q in p.iterdir()):
+            raise ConfigError("FEATURES.parquet", str(p), "a feature table: a parquet file, or a folder of "
+                              "part-*.parquet files (planetvib features ... -o DIR/)", "this folder holds none")
+    elif not p.is_file():
         raise ConfigError("FEATURES.parquet", str(p), "an existing feature table (planetvib features ... -o F)")
     try:
         return pd.read_parquet(p)

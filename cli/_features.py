@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 from pathlib import Path
 
 from planetvib import vocab
 from planetvib.cli._args import _add_extraction_args, _add_read_args, _extraction_options, _kinematics, _read_options
-from planetvib.cli._common import _add_jobs, _check_output, _nothing_readable, _scheduler_address, command
+from planetvib.cli._common import _add_jobs, _nothing_readable, _scheduler_address, command
 from planetvib.cli._flags import FLAGS, _flags_in_text
 from planetvib.errors import ConfigError
 
@@ -33,7 +34,12 @@ def add_parser(sub) -> None:
                                "  planetvib features bag.mcap --joint input_shaft=ring1 --joint output_shaft=sun "
                                "-o bag.parquet")
     fe.add_argument("inputs", nargs="+", metavar="DATASET_OR_FILE", help="dataset folders and/or recordings")
-    fe.add_argument("-o", "--output", required=True, metavar="FEATURES.parquet", help="the feature table to write")
+    fe.add_argument("-o", "--output", required=True, metavar="FEATURES.parquet",
+                    help="the feature table to write: one parquet file, or, for a path that ends with / (or a "
+                         "feature folder already there), a folder of them, part-00000.parquet on, that pandas, "
+                         "pyarrow, dask, train and evaluate read as one table. A file's writing takes memory "
+                         "that grows as the square root of the windows (about 15 MB at 5,000); a folder's does "
+                         "not grow: use one for tens of thousands of runs")
     fe.add_argument("--labels", metavar="LABELS.csv",
                     help="a CSV with a 'file' column (path, base name or glob) and label columns")
     _add_extraction_args(fe)
@@ -44,13 +50,31 @@ def add_parser(sub) -> None:
     fe.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _feature_output(text: str) -> Path:
+    """``--output``: a file, or a folder (a path ending with a separator, or a feature folder there), in an
+    existing folder, said before any work: ``(path, whether a folder)``."""
+    from planetvib.features._table import _output_layout
+
+    p = Path(text)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ConfigError("--output", text, "a path in an existing folder", f"{parent} does not exist")
+    try:
+        as_folder = _output_layout(text, "auto")
+    except ConfigError as exc:
+        hint = (exc.hint or "").replace("layout='folder'", "a path that ends with / for a folder of parquet files")
+        raise ConfigError("--output", text, exc.expected, hint or None) from None
+    return p, as_folder
+
+
 @command("features")
 def _cmd_features(args) -> int:
     import numpy as np
     import pyarrow.parquet as pq
 
     from planetvib.features import write_feature_table
-    out = _check_output(args.output, "--output")
+    from planetvib.features._table import is_feature_folder_file
+    out, as_folder = _feature_output(args.output)
     if args.labels and not Path(args.labels).is_file():
         raise ConfigError("--labels", args.labels, "an existing CSV file with a 'file' column")
     opts = _extraction_options(args)
@@ -62,7 +86,8 @@ def _cmd_features(args) -> int:
     # written as it grows, on bounded memory; "extraction": what scoring must do again to get the same features
     rep = write_feature_table(args.inputs, out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
                               labels=args.labels, read_options=_read_options(args), checkpoint=parts,
-                              attrs={"extraction": dict(_extraction_options(args))}, write_empty=False, **opts)
+                              attrs={"extraction": dict(_extraction_options(args))}, write_empty=False,
+                              layout="folder" if as_folder else "file", **opts)
     summary = _flags_in_text(rep.summary(), FLAGS["features"])
     if rep.n_ok == 0 and len(rep.skipped) == 1:
         # one file, skipped: its reason goes into the error line alone, not twice
@@ -72,7 +97,9 @@ def _cmd_features(args) -> int:
     if rep.n_ok == 0:
         raise _nothing_readable(args.inputs, rep, shown=True)
     shutil.rmtree(parts, ignore_errors=True)
-    schema = pq.read_schema(out)
+    files = sorted(q for q in out.iterdir() if is_feature_folder_file(q.name)) if as_folder else [out]
+    schema = pq.read_schema(files[0])
     n_features = sum(vocab.is_feature_column(f.name, np.dtype(f.type.to_pandas_dtype())) for f in schema)
-    print(f"wrote {out}: {rep.n_windows} windows x {n_features} features")
+    where = f"{out}{os.sep} ({len(files)} parquet file{'s' * (len(files) != 1)})" if as_folder else f"{out}"
+    print(f"wrote {where}: {rep.n_windows} windows x {n_features} features")
     return 0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import socket
 import tempfile
 from pathlib import Path
@@ -48,7 +49,10 @@ def remove_stale_temporaries(path) -> list[Path]:
         pid = n[len(prefix):].split("-", 1)[0]
         if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
             with contextlib.suppress(OSError):
-                os.remove(folder / n)
+                if os.path.isdir(folder / n) and not os.path.islink(folder / n):
+                    shutil.rmtree(folder / n)          # a folder of atomic_folder
+                else:
+                    os.remove(folder / n)
                 removed.append(folder / n)
     return removed
 
@@ -84,6 +88,47 @@ def atomic_path(path, *, suffix: str | None = None):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+@contextlib.contextmanager
+def atomic_folder(path):
+    """Yield a temporary folder beside ``path``; on success, fsync its files and put it in place of ``path``.
+
+    The folder's version of :func:`atomic_path`: the files are written into
+    ``.<name>.tmp-<host>-<pid>-<random>``, each synced, and the folder is
+    renamed onto ``path``.  A folder already at ``path`` is first renamed
+    aside under another temporary name and removed once the new one is in
+    place, so that a crash leaves the old folder or the new one (or, between
+    the two renames, the old one under its temporary name, which the next
+    writer's :func:`remove_stale_temporaries` removes only if its writer is
+    dead: the new one is then complete beside it), never half of one.  On an
+    exception the temporary folder is removed and the exception re-raised.
+    A file at ``path`` is an error (``FileExistsError``): it is not replaced
+    by a folder."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.exists() and not path.is_dir():
+        raise FileExistsError(17, "a file, not a folder, is in the way", str(path))
+    remove_stale_temporaries(path)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-{_host()}-{os.getpid()}-", dir=folder))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)
+    try:
+        yield tmp
+        for q in tmp.iterdir():
+            with open(q, "rb+") as f:
+                os.fsync(f.fileno())
+        if path.is_dir():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-{_host()}-{os.getpid()}-", dir=folder))
+            os.replace(path, old)              # an empty folder is replaced by a rename
+            os.replace(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def save_figure(fig, path, *, dpi: int = 120) -> None:

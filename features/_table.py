@@ -45,6 +45,10 @@ GROUP_BYTES_PER_VALUE = 8
 #: values (5.5 MB for ~700 float64 features; a smaller group's blocks have its rows), the most rows a merge of
 #: the other columns' tables copies at once.
 ROWS_PER_CHUNK = 1024
+#: Rows of each file of a feature folder (:func:`write_feature_table` with a folder: one row group each), by
+#: default: the parent holds one such group as it is assembled (8.6 MB for ~1,000 float64 features) and its
+#: file's footer (0.8 kB a column), whatever the table's rows.
+FOLDER_FILE_ROWS = 1024
 #: A feature run of at least this many files to compute says first about how long it will take (with a progress
 #: bar), from the time of its first file.
 ESTIMATE_FROM_FILES = 10
@@ -280,36 +284,35 @@ def _known_suffixes() -> tuple[str, ...]:
 _MANIFEST_ONLY = ("status", "error", "bytes")
 
 
-#: Manifest rows turned into Python values at a time (the parent never holds every row's labels as a dict): a
-#: slice's dicts are ~1.1 kB a row of a generated dataset's 20 columns, held while the tasks are taken from it
-#: (slices of 1,024 rows left 1 MB more in the parent of a run of 5,000 files than 128; those cost 10 ms more a
-#: walk over 5,000 rows).
+#: Manifest rows read and turned into Python values at a time (the parent never holds every row's labels, nor the
+#: manifest's table): a batch's dicts are ~1.1 kB a row of a generated dataset's 20 columns.
 MANIFEST_ROWS_PER_SLICE = 128
 
 
 class _Inputs:
-    """Every input file in order, with its labels and a reason to skip it or "": read once, walked as often as
-    needed.
+    """Every input file in order, with its labels and a reason to skip it or "": walked as often as needed.
 
-    A dataset folder's manifest gives its files and their labels (its table is
-    kept as read, a few hundred bytes a row; its rows become dicts a slice at
-    a time); a run the manifest does not mark done is listed with the reason
-    it is skipped.  A folder without a manifest gives the recordings in it
-    and in ``runs/``; any other path is a file.  Every manifest is read and
-    every folder listed here, so that a bad input is an error before any
-    work starts.
+    A dataset folder's manifest gives its files and their labels
+    (:class:`_Manifest`: read from its file a batch of rows at a time, at
+    every walk, never held whole); a run the manifest does not mark done is
+    listed with the reason it is skipped.  A folder without a manifest gives
+    the recordings in it and in ``runs/``; any other path is a file.  Every
+    manifest's footer is read and every folder listed here, so that a bad
+    input is an error before any work starts (a manifest damaged past its
+    footer, at the first walk, which reads every row before any file is
+    computed).
     """
 
     def __init__(self, paths: Iterable[Any]):
         if isinstance(paths, (str, os.PathLike)):
             paths = [paths]
-        self.sources: list[tuple[Path, Any]] = []   # (folder, manifest table) | (folder, [files]) | (file, None)
+        self.sources: list[tuple[Path, Any]] = []   # (folder, _Manifest) | (folder, [files]) | (file, None)
         for p in paths:
             p = Path(os.fspath(p))
             if not p.is_dir():
                 self.sources.append((p, None))
             elif (p / MANIFEST).is_file():
-                self.sources.append((p, _read_manifest(p / MANIFEST)))
+                self.sources.append((p, _Manifest(p / MANIFEST)))
             else:
                 self.sources.append((p, _recordings_in(p)))
         self.n = sum(1 if src is None else len(src) for _, src in self.sources)
@@ -326,46 +329,70 @@ class _Inputs:
                 for q in src:
                     yield q, {}, ""
             else:
-                for start in range(0, len(src), MANIFEST_ROWS_PER_SLICE):
-                    for row in src.iloc[start:start + MANIFEST_ROWS_PER_SLICE].to_dict(orient="records"):
-                        yield _manifest_item(p, row)
+                for row in src:
+                    yield _manifest_item(p, row)
 
 
-def _read_manifest(manifest: Path) -> pd.DataFrame:
-    """A dataset folder's manifest table (RecordingError if it is unreadable or has no ``file`` column).
+class _Manifest:
+    """A dataset folder's manifest, read a batch of :data:`MANIFEST_ROWS_PER_SLICE` rows at a time at every walk
+    (RecordingError if it is unreadable or has no ``file`` column).
 
-    Read through the system allocator: pyarrow's default (mimalloc) kept
-    the memory of decoding its text columns, 18 MB for a manifest of 5,000
-    runs (4 MB so), for the rest of the process.  Its ``file`` column is
-    made the runs' paths here, once (a relative one joined to the folder):
-    :mod:`pathlib` interns every name it parses, and parsing each run's
-    name at every walk over the inputs (three) and the parts' at both
-    passes of the table made the interpreter's table of interned strings
-    grow by 1.9 MB between 500 and 5,000 runs."""
-    import pyarrow as pa
+    Its rows come as dicts of Python values, each column's own type (an
+    integer column with a null stays integers, where pandas would make it
+    floats); :func:`_manifest_item` makes the ``file`` a path.  Read
+    through the system allocator:
+    pyarrow's default (mimalloc) kept the memory of decoding the text
+    columns for the rest of the process (18 MB for a manifest of 5,000 runs
+    read whole).  Held whole, the manifest's table was 1.1 MB at 5,000 runs,
+    and 2 MB more of the allocator's holes that its freeing never gave back
+    (``bench/features_memory.py``): a walk over 5,000 rows from the file
+    takes about 0.1 s."""
 
-    pool = pa.default_memory_pool()
-    pa.set_memory_pool(pa.system_memory_pool())
-    try:
+    def __init__(self, path: Path):
+        import pyarrow.parquet as pq
+
+        self.path = path
         try:
-            table = pd.read_parquet(manifest)
+            with pq.ParquetFile(path) as pf:
+                self.n = pf.metadata.num_rows
+                names = pf.schema_arrow.names
         except Exception as exc:  # pyarrow raises several types for a damaged file
-            raise RecordingError(manifest, f"unreadable dataset manifest: {exc}") from None
-        if "file" not in table.columns:
-            raise RecordingError(manifest, "the manifest has no 'file' column")
-        table["file"] = [str(f if f.is_absolute() else manifest.parent / f)
-                         for f in (Path(str(x)) for x in table["file"])]
-    finally:
-        pa.set_memory_pool(pool)
-    return table
+            raise RecordingError(path, f"unreadable dataset manifest: {exc}") from None
+        if "file" not in names:
+            raise RecordingError(path, "the manifest has no 'file' column")
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __iter__(self):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        own = pa.default_memory_pool()
+        try:
+            pa.set_memory_pool(pa.system_memory_pool())   # for the reader and each batch it decodes
+            try:
+                with pq.ParquetFile(self.path, pre_buffer=False) as pf:
+                    batches = pf.iter_batches(batch_size=MANIFEST_ROWS_PER_SLICE, use_threads=False,
+                                              use_pandas_metadata=False)
+                    while (batch := next(batches, None)) is not None:
+                        rows = batch.to_pylist()
+                        del batch
+                        pa.set_memory_pool(own)
+                        yield from rows
+                        pa.set_memory_pool(pa.system_memory_pool())
+            except Exception as exc:  # pyarrow raises several types for a manifest damaged past its footer
+                raise RecordingError(self.path, f"unreadable dataset manifest: {exc}") from None
+        finally:
+            pa.set_memory_pool(own)
 
 
 def _manifest_item(folder: Path, row: dict) -> tuple[str, dict, str]:
     """``(file, labels, reason to skip or "")`` of one manifest row (a dict of its columns; its file a path, or
-    relative to ``folder``)."""
+    relative to ``folder``), the file as text: :mod:`pathlib` interns every name it parses."""
     f = str(row.pop("file"))
-    if not os.path.isabs(f):                    # :func:`_read_manifest` made them paths already
-        f = str(folder / f)
+    if not os.path.isabs(f):
+        f = os.path.join(folder, f)
     status = row.get("status")
     reason = "" if status in (None, "done") else f"the manifest says status {status!r}"
     if row.get("error"):
@@ -620,9 +647,10 @@ def write_feature_table(
     rows_per_row_group: int | None = None,
     attrs: Mapping[str, Any] | None = None,
     write_empty: bool = True,
+    layout: str = "auto",
     **options,
 ) -> "FeatureReport":
-    """The table of :func:`feature_table`, written to one parquet file as it grows, on bounded memory.
+    """The table of :func:`feature_table`, written to one parquet file, or a folder of them, on bounded memory.
 
     Each file's rows go to the checkpoint folder as they are computed (one
     parquet file per recording, as :func:`feature_table`'s ``checkpoint``),
@@ -630,8 +658,8 @@ def write_feature_table(
     workers may not see this folder, by the parent).  The parent keeps what
     it reports (reasons, warnings, each file's families, one copy of each
     set of column names) and a few bytes a file; a dataset's manifest is
-    kept as its table and the tasks are made from it as the workers take
-    them.  At the end the parts are streamed, in input order, into one
+    read from its file a batch of rows at a time, and the tasks are made
+    from it as the workers take them.  At the end the parts are streamed, in input order, into one
     parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row group
     of whole files holding at least ``rows_per_row_group`` rows, under the
     union of their columns (a column a file lacks is null there), written to
@@ -641,33 +669,54 @@ def write_feature_table(
     about ``10 sqrt(n)`` of the table's ``n`` rows, the size that makes the
     sum of the two least, so that the peak grows as the square root of the
     rows (``_rows_per_group``; with a fixed size it grew as the rows, either
-    the group's or the footer's).  The table's ``attrs`` (the report, about
-    0.16 kB a file) are added to the footer once, with the last rows; the
-    file stores no Arrow schema (which would hold them a second time): its
-    text columns read back in pyarrow as ``string``, not ``large_string``,
-    and ``pandas.read_parquet(path)`` gives the table :func:`feature_table`
-    returns, ``attrs`` included.  ``bench/features_memory.py`` measures the
-    parent's peak against the number of files.
+    the group's or the footer's).  One parquet file cannot do better: its
+    footer, written last, lists every group and column.
+
+    A folder (``layout="folder"``, or a ``path`` that ends with a separator
+    or is a feature folder already) holds the table as a partitioned
+    parquet dataset instead: files ``part-00000.parquet``, ``part-00001...``
+    of :data:`FOLDER_FILE_ROWS` rows (``rows_per_row_group``), one row group
+    each, all under the same schema, each written and closed in turn, the
+    folder written under a temporary name and renamed into place.  The
+    parent then holds one group and one file's footer whatever the rows:
+    its peak does not grow with the files.  ``pandas.read_parquet``,
+    ``pyarrow.parquet.read_table`` and ``dask.dataframe.read_parquet`` read
+    the folder as one table, in order (``planetvib train`` and ``evaluate``
+    take it as they take a file).
+
+    The table's ``attrs`` (the report, about 0.16 kB a file) go into the
+    footer once (the first file's, in a folder); no Arrow schema is stored
+    (which would hold them a second time): text columns read back in
+    pyarrow as ``string``, not ``large_string``, and ``pandas.read_parquet``
+    gives the table :func:`feature_table` returns, ``attrs`` included.
+    ``bench/features_memory.py`` measures the parent's peak against the
+    number of files, for both layouts.
 
     Parameters
     ----------
     paths, jobs, scheduler, progress, labels, read_options, **options
         As :func:`feature_table`.
     path : str or os.PathLike
-        The parquet file to write; its folder must exist.
+        The parquet file, or the folder, to write; its parent folder must
+        exist.  A folder already there must be a feature folder (only
+        ``part-*.parquet`` files in it) or empty: it is replaced.
     checkpoint : path, optional
         The folder of the parts, kept for a resumed run (``planetvib
         features`` keeps it beside its output); default a temporary folder
         beside ``path``, removed once the table is written.
     rows_per_row_group : int, optional
         >= 1; default (None) about ``10 sqrt(n)`` for a table of ``n`` rows
-        (224 rows for 500, 708 for 5,000, 3,163 for 100,000).
+        (224 rows for 500, 708 for 5,000, 3,163 for 100,000) in a file, and
+        :data:`FOLDER_FILE_ROWS` a file in a folder.
     attrs : mapping, optional
         Added to the table's ``attrs`` (``planetvib features`` stores the
         extraction options there, for scoring).
     write_empty : bool
         Write the file when no input gave rows (a table without rows); False
         leaves ``path`` untouched then.
+    layout : {"auto", "file", "folder"}
+        One parquet file, or a folder of them; "auto" (the default): a
+        folder when ``path`` ends with a path separator or is a folder.
 
     Returns
     -------
@@ -708,10 +757,12 @@ def write_feature_table(
     """
     import shutil
 
+    as_folder = _output_layout(path, layout)
     target = Path(os.fspath(path))
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
-        raise ConfigError("path", str(target), "a file in an existing folder", hint=f"create {folder} first")
+        raise ConfigError("path", str(target), f"a {'folder' if as_folder else 'file'} in an existing folder",
+                          hint=f"create {folder} first")
     if rows_per_row_group is not None and (isinstance(rows_per_row_group, bool)
                                            or not isinstance(rows_per_row_group, int) or rows_per_row_group < 1):
         raise ConfigError("rows_per_row_group", rows_per_row_group, "an integer >= 1, or None (chosen from the rows)")
@@ -736,7 +787,9 @@ def write_feature_table(
                           len(order))
             _stream_parts(files, target, feature_cols=_feature_order(results, order),
                           attrs={**_table_attrs(results, order, report), **dict(attrs or {})},
-                          rows_per_group=rows_per_row_group or _rows_per_group(report.n_windows))
+                          rows_per_group=rows_per_row_group or (FOLDER_FILE_ROWS if as_folder
+                                                                else _rows_per_group(report.n_windows)),
+                          folder=as_folder)
     finally:
         if own:
             shutil.rmtree(parts, ignore_errors=True)
@@ -744,6 +797,35 @@ def write_feature_table(
             for q in parts.glob("unkeyed-*.parquet"):  # a file that could not be stat'ed has no checkpoint key
                 q.unlink(missing_ok=True)
     return report
+
+
+def _output_layout(path, layout: str) -> bool:
+    """Whether :func:`write_feature_table` writes ``path`` as a folder (ConfigError for a path that cannot be
+    the layout asked for, or a folder that is not a feature folder: it would be replaced)."""
+    if layout not in ("auto", "file", "folder"):
+        raise ConfigError("layout", layout, "'auto', 'file' or 'folder'")
+    text = os.fspath(path)
+    p = Path(text)
+    if layout == "auto":
+        layout = "folder" if text.endswith(("/", os.sep)) or p.is_dir() else "file"
+    if layout == "file":
+        if p.is_dir():
+            raise ConfigError("path", text, "a file name, not a folder", hint="or layout='folder'")
+        return False
+    if p.exists() and not p.is_dir():
+        raise ConfigError("path", text, "a folder for the feature table, not a file")
+    if p.is_dir():
+        others = sorted(q.name for q in p.iterdir() if not is_feature_folder_file(q.name))
+        if others:
+            raise ConfigError("path", text, "a new folder, or a feature folder (part-*.parquet files only): it is "
+                              "replaced", hint=f"it holds {', '.join(others[:3])}" + (" ..." if len(others) > 3
+                                                                                       else ""))
+    return True
+
+
+def is_feature_folder_file(name: str) -> bool:
+    """Whether ``name`` is the name of a file of a feature folder (``part-NNNNN.parquet``)."""
+    return name.startswith("part-") and name.endswith(".parquet") and name[5:-8].isdigit()
 
 
 class _Walk:
@@ -786,21 +868,26 @@ def _rows_per_group(n_rows: int) -> int:
     return max(1, math.ceil(math.sqrt(FOOTER_BYTES_PER_COLUMN_CHUNK * n_rows / GROUP_BYTES_PER_VALUE)))
 
 
-def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, rows_per_group: int) -> None:
+def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, rows_per_group: int,
+                  folder: bool = False) -> int:
     """Concatenate the part files into ``target`` a row group at a time, under the union of their columns.
 
-    ``files`` is walked twice (the schemas, then the rows): a list, or a :class:`_Walk`."""
+    ``files`` is walked twice (the schemas, then the rows): a list, or a
+    :class:`_Walk`.  With ``folder``, ``target`` becomes a folder of parquet
+    files (a partitioned dataset) of one row group each, ``part-00000.parquet``
+    on, the first of them holding the attrs; else one parquet file.  Returns
+    the files written."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from planetvib._io import atomic_path
+    from planetvib._io import atomic_folder, atomic_path
 
     if not len(files):
         table = _empty_table()
         table.attrs = attrs
-        with atomic_path(target) as tmp:
-            table.to_parquet(tmp, index=False)
-        return
+        with (atomic_folder(target) if folder else atomic_path(target)) as tmp:
+            table.to_parquet(tmp / _part_file(0) if folder else tmp, index=False)
+        return 1
     # one schema at a time: the parent never holds every file's schema
     unified, last = None, None
     for f in files:
@@ -812,22 +899,49 @@ def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, 
     features = set(feature_cols)
     names = [n for n in unified.names if n not in features] + [n for n in feature_cols if n in unified.names]
     schema = pa.schema([unified.field(n) for n in names])
+    block = min(ROWS_PER_CHUNK, rows_per_group)
+    if folder:
+        # each file of the folder is written and closed in turn: the parent holds one group and one footer
+        # whatever the rows; the attrs go into the first file's footer, where pandas and pyarrow read a
+        # folder's schema from (the dataset's first file in name order)
+        k = 0
+        with atomic_folder(target) as tmp:
+            def write(group):
+                nonlocal k
+                with pq.ParquetWriter(tmp / _part_file(k), schema, store_schema=False) as writer:
+                    writer.write_table(group.table(), row_group_size=group.rows)
+                    if k == 0:
+                        writer.add_key_value_metadata(_attrs_metadata(attrs))
+                k += 1
+            _fill_groups(files, schema, block, rows_per_group, write)
+        return k
     with atomic_path(target) as tmp:
         # the attrs (the report: ~0.16 kB a file) go into the footer once, as the last rows are written; in the
         # schema the writer kept them from the start, twice (the second time in the Arrow schema it stores,
         # which would also restore string columns as large_string rather than string: the same frame in pandas)
         with pq.ParquetWriter(tmp, schema, store_schema=False) as writer:
-            block = min(ROWS_PER_CHUNK, rows_per_group)
-            group = _RowGroup(schema, block)
-            for f in files:
-                group.add(_read_part(f))
-                if group.rows >= rows_per_group:
-                    writer.write_table(group.table(), row_group_size=group.rows)
-                    group = _RowGroup(schema, block)
-            if group.rows:
-                writer.write_table(group.table(), row_group_size=group.rows)
-            del group
+            _fill_groups(files, schema, block, rows_per_group,
+                         lambda group: writer.write_table(group.table(), row_group_size=group.rows))
             writer.add_key_value_metadata(_attrs_metadata(attrs))
+    return 1
+
+
+def _fill_groups(files, schema, block: int, rows_per_group: int, write) -> None:
+    """The part files' rows, in order, as :class:`_RowGroup` s of at least ``rows_per_group`` rows (the last
+    fewer), each passed to ``write`` as it fills and then dropped."""
+    group = _RowGroup(schema, block)
+    for f in files:
+        group.add(_read_part(f))
+        if group.rows >= rows_per_group:
+            write(group)
+            group = _RowGroup(schema, block)
+    if group.rows:
+        write(group)
+
+
+def _part_file(k: int) -> str:
+    """The name of the ``k``-th file of a feature folder (:func:`write_feature_table` with a folder)."""
+    return f"part-{k:05d}.parquet"
 
 
 def _read_part(path: str | Path):

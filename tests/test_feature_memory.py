@@ -11,6 +11,7 @@ the parent's Python memory over 200 and 2,000 files.
 """
 from __future__ import annotations
 
+import os
 import tracemalloc
 from pathlib import Path
 
@@ -44,12 +45,13 @@ def _manifest(folder, n):
 
 def test_a_manifest_read_a_slice_at_a_time_gives_the_whole_tables_labels(tmp_path, monkeypatch):
     folder = _manifest(tmp_path / "ds", 25)
-    whole = [T._manifest_item(folder, row) for row in pd.read_parquet(folder / "manifest.parquet")
-             .to_dict(orient="records")]
+    whole = [T._manifest_item(folder, row) for row in pq.read_table(folder / "manifest.parquet").to_pylist()]
     monkeypatch.setattr(T, "MANIFEST_ROWS_PER_SLICE", 4)
     items = list(T._Inputs([folder]))
     assert items == whole and len(T._Inputs([folder])) == 25
-    assert [type(lab["seed"]) for _, lab, _ in items[:3]] == [float] * 3     # as the whole table gives them
+    assert items[0][0] == str(folder / "runs" / "r00000.mcap")              # a relative file joined to the folder
+    # the manifest's own types: an integer label stays an integer (pandas makes a column with a null float)
+    assert [type(lab["seed"]) for _, lab, _ in items[:3]] == [int] * 3
     assert "seed" not in items[3][1] and items[9][2] == "the manifest says status 'failed' (diverged)"
     assert list(T._Inputs([folder])) == items                                # walked again, the same
 
@@ -204,3 +206,29 @@ def test_the_parents_bookkeeping_is_a_few_hundred_bytes_a_file(tmp_path, monkeyp
     # what stays is the report's (each file's name in its families, the skipped files): the lists of tasks,
     # labels and results per file cost 1.8 kB a file before
     assert per_file < 400, f"{per_file:.0f} bytes a file"
+
+
+def test_a_bad_manifest_is_one_error_before_any_work(tmp_path):
+    from planetvib.errors import RecordingError
+
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "manifest.parquet").write_bytes(b"PAR1 this is not a parquet file PAR1")
+    with pytest.raises(RecordingError, match="unreadable dataset manifest"):
+        T.write_feature_table([bad], tmp_path / "f.parquet", progress=False)
+    nofile = tmp_path / "nofile"
+    nofile.mkdir()
+    pq.write_table(pa.table({"run": ["a"]}), nofile / "manifest.parquet")
+    with pytest.raises(RecordingError, match="no 'file' column"):
+        T.write_feature_table([nofile], tmp_path / "f.parquet", progress=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad", "nofile"]
+
+
+def test_a_dataset_named_relative_to_the_working_folder_finds_its_runs(tmp_path, monkeypatch):
+    # the manifest's files are relative to the dataset folder; the folder relative to the working folder:
+    # joined once (they were joined twice, "ds/ds/runs/...", and every run was "no such file")
+    _manifest(tmp_path / "ds", 3)
+    monkeypatch.chdir(tmp_path)
+    files = [f for f, _, _ in T._Inputs(["ds"])]
+    assert files == [os.path.join("ds", "runs", f"r{i:05d}.mcap") for i in range(3)]
+    assert all(os.path.isfile(f) for f in files)

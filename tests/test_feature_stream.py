@@ -83,3 +83,67 @@ def test_a_long_run_says_first_about_how_long_it_takes(tmp_path, mixed_folder, c
     err = capsys.readouterr().err
     assert report.n_ok == 10
     assert "features: 10 files to read, about " in err and "(the first took " in err
+
+
+# --- a folder of parquet files (a partitioned dataset): the parent's memory does not grow with the files ---
+
+
+@pytest.mark.parametrize("per_file", [1, 2, None])
+def test_a_folder_reads_back_as_the_in_memory_table(tmp_path, mixed_folder, in_memory, per_file):
+    from planetvib.features._table import FOLDER_FILE_ROWS
+
+    want, want_report = in_memory
+    out = tmp_path / "f"
+    report = write_feature_table([mixed_folder], f"{out}/", progress=False, rows_per_row_group=per_file)
+    names = sorted(p.name for p in out.iterdir())
+    n = math.ceil(5 / (per_file or FOLDER_FILE_ROWS))                        # one window a file
+    assert names == [f"part-{k:05d}.parquet" for k in range(n)]
+    assert all(pq.ParquetFile(out / q).metadata.num_row_groups == 1 for q in names)
+    # every file holds the whole schema (pyarrow takes a folder's schema from its first file)
+    assert len({pq.read_schema(out / q).remove_metadata() for q in names}) == 1
+    got = pd.read_parquet(out)
+    pd.testing.assert_frame_equal(got, want)
+    assert got.attrs == want.attrs                                            # from the first file's footer
+    assert pq.read_table(out).num_rows == 5
+    assert report.summary() == want_report.summary()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]               # no parts, no temporary left
+
+
+def test_dask_reads_a_feature_folder_as_one_table(tmp_path, mixed_folder, in_memory):
+    dd = pytest.importorskip("dask.dataframe")
+    write_feature_table([mixed_folder], tmp_path / "f", progress=False, layout="folder", rows_per_row_group=2)
+    got = dd.read_parquet(tmp_path / "f").compute().reset_index(drop=True)
+    want = in_memory[0]
+    assert list(got["file"]) == list(want["file"])
+    pd.testing.assert_series_equal(got["ring2.ax.rms"], want["ring2.ax.rms"], check_dtype=False)
+
+
+def test_a_feature_folder_is_replaced_whole(tmp_path, mixed_folder):
+    out = tmp_path / "f"
+    write_feature_table([mixed_folder], out, progress=False, layout="folder", rows_per_row_group=1)
+    assert len(list(out.iterdir())) == 5
+    # written again into the folder (now a feature folder: "auto" sees it), with fewer files
+    write_feature_table([mixed_folder / "r0.mcap"], out, progress=False)
+    assert [p.name for p in out.iterdir()] == ["part-00000.parquet"] and len(pd.read_parquet(out)) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+def test_a_folder_of_other_files_is_refused_before_any_work(tmp_path, mixed_folder):
+    with pytest.raises(ConfigError, match=r"feature folder .*it holds broken.mcap, r0.mcap, r1.mcap \.\.\."):
+        write_feature_table([mixed_folder], mixed_folder, progress=False)
+    assert sorted(p.name for p in mixed_folder.iterdir()) == ["broken.mcap"] + [f"r{i}.mcap" for i in range(5)]
+    (tmp_path / "x").write_text("a file")
+    with pytest.raises(ConfigError, match="not a file"):
+        write_feature_table([mixed_folder], tmp_path / "x", progress=False, layout="folder")
+    with pytest.raises(ConfigError, match="not a folder"):
+        write_feature_table([mixed_folder], tmp_path, progress=False, layout="file")
+    with pytest.raises(ConfigError, match="layout"):
+        write_feature_table([mixed_folder], tmp_path / "y", progress=False, layout="parts")
+    assert (tmp_path / "x").read_text() == "a file"
+
+
+def test_an_empty_result_gives_a_folder_of_one_empty_file(tmp_path):
+    (tmp_path / "x.csv").write_text("a\n")
+    report = write_feature_table([tmp_path / "x.csv"], tmp_path / "f", progress=False, layout="folder")
+    assert report.n_ok == 0 and len(pd.read_parquet(tmp_path / "f")) == 0
+    assert [p.name for p in (tmp_path / "f").iterdir()] == ["part-00000.parquet"]

@@ -130,3 +130,25 @@ def test_labels_join_by_path_base_name_and_glob_and_report_the_rest(tmp_path):
     _, rep2 = feature_table(files, progress=False, labels=labels.iloc[:1], read_options={"sample_rate": 2560.0},
                             window_s=2.0)
     assert sorted(rep2.unlabelled) == sorted(map(str, files[1:]))
+
+
+def test_a_feature_folder_trains_and_evaluates_as_its_file(real_features, tmp_path, capsys):
+    """``features -o DIR/`` writes a folder of parquet files; train and evaluate read it as the one file."""
+    out = tmp_path / "real"
+    assert main(["features", str(GFD / "h30hz0.csv.gz"), str(GFD / "b30hz0.csv.gz"), "--sample-rate", "2560",
+                 "--labels", str(_labels_csv(tmp_path)), "--window-s", "1.0", "-o", f"{out}/", "--quiet"]) == 0
+    said = capsys.readouterr().out
+    assert f"wrote {out}/ (1 parquet file)" in said
+    pd.testing.assert_frame_equal(pd.read_parquet(out), pd.read_parquet(real_features))
+    assert main(["train", str(out), "--target", "condition", "-o", str(tmp_path / "m.skops"), "--quiet"]) == 0
+    assert main(["evaluate", str(out), "--target", "condition", "--json", "--quiet"]) == 0
+    capsys.readouterr()
+    # a folder that holds no feature files, as input or as output: one line, a non-zero exit
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("x")
+    assert main(["train", str(tmp_path / "other"), "--target", "condition", "-o", str(tmp_path / "n.skops")]) != 0
+    assert main(["features", str(GFD / "h30hz0.csv.gz"), "--sample-rate", "2560", "-o",
+                 str(tmp_path / "other")]) != 0
+    err = capsys.readouterr().err
+    assert "holds none" in err and "it holds notes.txt" in err and "Traceback" not in err
+    assert [p.name for p in (tmp_path / "other").iterdir()] == ["notes.txt"]
