@@ -37,6 +37,18 @@ ds16a (base seed 0) / ds16b (``--base-seed 1``), windows (file verdicts):
 | tan0 + encoders | 0.967 (0.974) / 0.960 (0.977) | 0.963 (0.974) / 0.988 (1.000) | 2.31 / 2.21 µm |
 | encoders | 0.751 (0.750) / 0.730 (0.753) | 0.789 (0.812) / 0.834 (0.849) | 4.62 / 4.58 µm |
 
+With windows of 8 carrier revolutions instead of 4 (``planetvib features ds16a -o ds16a_w8.parquet
+--window-revs 8``, the same for ds16b; 2026-12-25, at 22e4bac), windows (file verdicts),
+ds16a / ds16b: no gain that holds over both datasets, so the default stays 4:
+
+| channels | 121 rad/s | 378 rad/s | MAE |
+| --- | --- | --- | --- |
+| all: rigid + tan0 + rad0 + encoders | 0.970 (0.984) / 0.949 (0.974) | 0.982 (0.984) / 0.978 (0.995) | 2.34 / 2.05 µm |
+| ring2 alpha_z, ax, ay + encoders | 0.966 (0.974) / 0.953 (0.966) | 0.968 (0.982) / 0.967 (0.969) | 2.57 / 2.42 µm |
+| tan0 + rad0 + encoders | 0.967 (0.984) / 0.967 (0.974) | 0.983 (0.982) / 0.990 (0.992) | 2.23 / 2.03 µm |
+| tan0 + encoders | 0.975 (0.990) / 0.971 (0.969) | 0.990 (0.995) / 0.986 (0.992) | 2.24 / 2.10 µm |
+| encoders | 0.812 (0.807) / 0.792 (0.794) | 0.812 (0.820) / 0.861 (0.862) | 4.23 / 4.01 µm |
+
 Nothing here is timed.
 """
 from __future__ import annotations

@@ -58,7 +58,8 @@ def add_parser(sub) -> None:
                         epilog="examples:\n"
                                "  planetvib evaluate features.parquet --held-out-speeds 180:300 --report rep\n"
                                "  planetvib evaluate features.parquet --leave-speed-out 8 --json")
-    ev.add_argument("features", metavar="FEATURES.parquet", help="a feature table")
+    ev.add_argument("features", metavar="FEATURES.parquet",
+                    help="a feature table (planetvib features): a parquet file, or a folder of them (-o DIR/)")
     ev.add_argument("--model", dest="model_arg", default="auto", metavar="MODEL.skops|NAME",
                     help="a model file (its configuration is refitted per fold) or a candidate "
                          "(auto, logreg, rf, hgb, svm, patterns; default auto)")

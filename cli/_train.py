@@ -36,7 +36,8 @@ def add_parser(sub) -> None:
                         epilog="examples:\n  planetvib train features.parquet -o model.skops\n"
                                "  planetvib train real.parquet --target condition --group file -o real.skops\n"
                                "  planetvib train features.parquet --sensors encoders -o encoders.skops")
-    tr.add_argument("features", metavar="FEATURES.parquet", help="a feature table (planetvib features)")
+    tr.add_argument("features", metavar="FEATURES.parquet",
+                    help="a feature table (planetvib features): a parquet file, or a folder of them (-o DIR/)")
     tr.add_argument("-o", "--output", required=True, metavar="MODEL.skops", help="the model file to write")
     _add_model_args(tr)
     _add_cluster_args(tr, "the candidates' cross-validation folds")
