@@ -62,15 +62,37 @@ group and column (3 -> 8 groups, +2.9 MB), together the least this writer allows
 read and kept while the files are computed (1.1 MB live and 2 MB of the allocator's holes at 5,000 runs, freed
 before the table is written but not given back); the report itself.  A single run's peak varies by 2-4 MiB.
 
+Measured again (2026-12-25, AMD EPYC, 2 cores shared with another feature run, at 22e4bac: the manifest read 128
+rows at a time, and ``--layouts file,folder``: ``-o F.parquet`` and ``-o DIR/``, a folder of parquet files of
+1,024 rows each), peak RSS at 500 / 5,000 files (+ MiB per 1,000 files):
+
+=====================  ==============================  ==============================
+                       ``--jobs 1``                    ``--jobs 2``
+=====================  ==============================  ==============================
+one file               333.0 / 347.6 MiB (+3.26)       312.7 / 324.9 MiB (+2.72)
+a folder               337.5 / 347.4 MiB (+2.21)       316.0 / 325.4 MiB (+2.08)
+=====================  ==============================  ==============================
+
+Streaming the manifest changed the one file's figures by less than a run's spread.  The folder's parent
+still grows, in two places (``write_feature_table`` with ``--jobs 2``, RSS at its phases, 500 / 5,000
+files): the first walk over the inputs (+4.2 / +7.0 MB) and the writing (+9.6 / +17.9 MB over its start; the
+group holds the 500 rows of the whole table at 500 files and 1,024 at 5,000, 4.4 MB of values more).  With
+the extraction and the writing stubbed out (the bookkeeping alone, ``--jobs 1``; ``--bookkeeping``, figures
+from a one-off script that did the same), the peak rises +9.7 /
++14.2 / +17.6 MB at 500 / 5,000 / 20,000 files: 0.23 kB a file between the last two, about three times the
+Python objects ``tracemalloc`` sees (each file's name and families in the report, the run's arrays).
+
 Run::
 
-    python bench/features_memory.py [--files 500,5000] [--jobs 1,2] [--folder DIR] [--group-rows K] [--table]
+    python bench/features_memory.py [--files 500,5000] [--jobs 1,2] [--layouts file,folder] [--folder DIR]
+                                    [--group-rows K] [--table] [--bookkeeping]
 """
 from __future__ import annotations
 
 import argparse
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -92,6 +114,15 @@ if mode == "table":
 elif mode == "groups":
     from planetvib.features import write_feature_table
     rep = write_feature_table([args[0]], args[1], progress=False, rows_per_row_group=int(args[2]), jobs=int(args[3]))
+    rc = 0
+elif mode == "bookkeeping":
+    import planetvib.features._table as T
+    shape = T._Saved(n_rows=1, families={"computed": ["time"], "skipped": {}}, features=("acc.rms",),
+                     columns=("file", "window", "t_start_s", "acc.rms"))
+    T._one = lambda task: (shape, "", [])          # no file read, no part written
+    T._stream_parts = lambda files, target, **kw: 0  # no table written
+    rep = T.write_feature_table([args[0]], args[1], progress=False, layout="folder", jobs=1,
+                                checkpoint=args[1] + ".parts")
     rc = 0
 else:
     from planetvib.cli.main import main
@@ -137,29 +168,39 @@ def make_dataset(source: Path, folder: Path, n: int) -> Path:
 
 
 def measure(mode: str, args: list[str], out: Path) -> tuple[int, float, float]:
-    """Run the child: (rows written to ``out``, wall s, the process's peak RSS in MiB)."""
-    import pyarrow.parquet as pq
+    """Run the child: (rows written to ``out``, a file or a folder of them; wall s; the process's peak RSS in
+    MiB)."""
+    import pyarrow.dataset as ds
 
     p = subprocess.run([sys.executable, "-c", CHILD, mode, *args], capture_output=True, text=True)
     line = [x for x in p.stdout.splitlines() if x.startswith("BENCH ")]
     if p.returncode != 0 or not line or line[-1].split()[1] != "0":
         raise SystemExit(f"failed: {mode} {' '.join(args)}\n{p.stdout}\n{p.stderr}")
     _, _, wall, hwm_kb, _ = line[-1].split()
-    return pq.ParquetFile(out).metadata.num_rows, float(wall), int(hwm_kb) / 1024.0
+    if mode == "bookkeeping":                        # nothing written
+        return 0, float(wall), int(hwm_kb) / 1024.0
+    return ds.dataset(out, format="parquet").count_rows(), float(wall), int(hwm_kb) / 1024.0
 
 
-def plan(ds: Path, tmp: Path, n: int, jobs: list[int], group_rows: int | None, table: bool) -> list:
+def plan(ds: Path, tmp: Path, n: int, jobs: list[int], group_rows: int | None, table: bool,
+         layouts: list[str], bookkeeping: bool = False) -> list:
     """The measurements of one dataset: (name, child mode, child arguments, output)."""
     runs = []
-    for j in jobs:
-        out = tmp / f"f{n}-{j}.parquet"
-        runs.append((f"jobs {j}", "cli", ["features", str(ds), "-o", str(out), "--quiet", "--jobs", str(j)], out))
+    for layout in layouts:
+        for j in jobs:
+            out = tmp / f"f{n}-{j}{'.parquet' if layout == 'file' else ''}"
+            runs.append((f"{layout}, jobs {j}", "cli",
+                         ["features", str(ds), "-o", f"{out}{os.sep * (layout == 'folder')}", "--quiet", "--jobs",
+                          str(j)], out))
     if group_rows:
         out = tmp / f"g{n}.parquet"
         runs.append((f"groups of {group_rows}", "groups", [str(ds), str(out), str(group_rows), str(max(jobs))], out))
     if table:
         out = tmp / f"t{n}.parquet"
         runs.append(("table", "table", [str(ds), str(out)], out))
+    if bookkeeping:
+        out = tmp / f"b{n}"
+        runs.append(("bookkeeping", "bookkeeping", [str(ds), str(out)], out))
     return runs
 
 
@@ -175,7 +216,15 @@ def main(argv=None) -> int:
     ap.add_argument("--group-rows", type=int, help="also write_feature_table (the most --jobs) with row groups of "
                                                    "this many rows, so that a group is full before the smallest N")
     ap.add_argument("--table", action="store_true", help="also the in-memory feature_table (jobs 1)")
+    ap.add_argument("--bookkeeping", action="store_true",
+                    help="also write_feature_table with the extraction and the writing stubbed out (jobs 1): the "
+                         "parent's bookkeeping alone")
+    ap.add_argument("--layouts", default="file,folder",
+                    help="the outputs of planetvib features, comma list: file (-o F.parquet), folder (-o DIR/)")
     args = ap.parse_args(argv)
+    layouts = [x for x in args.layouts.split(",") if x]
+    if not layouts or set(layouts) - {"file", "folder"}:
+        ap.error(f"--layouts: got {args.layouts!r}, expected a comma list of file, folder")
     counts = [int(x) for x in args.files.split(",")]
     jobs = [int(x) for x in args.jobs.split(",")]
     print(f"CPU: {cpu_name()}; python {platform.python_version()}")
@@ -190,18 +239,23 @@ def main(argv=None) -> int:
         peaks: dict = {}
         for n in counts:
             ds = make_dataset(source, tmp / f"n{n}", n)
-            for name, mode, child_args, out in plan(ds, tmp, n, jobs, args.group_rows, args.table):
+            for name, mode, child_args, out in plan(ds, tmp, n, jobs, args.group_rows, args.table, layouts,
+                                                    args.bookkeeping):
                 t0 = time.perf_counter()
                 rows, wall, peak = measure(mode, child_args, out)
                 peaks[(n, name)] = peak
-                print(f"{n:6d} files  {name:15s}: parent's peak RSS {peak:8.1f} MiB, {wall:7.1f} s, {rows} rows "
+                print(f"{n:6d} files  {name:17s}: parent's peak RSS {peak:8.1f} MiB, {wall:7.1f} s, {rows} rows "
                       f"(process {time.perf_counter() - t0:.1f} s)", flush=True)
-                out.unlink()
+                for q in (out, Path(f"{out}.parts")):
+                    if q.is_dir():
+                        shutil.rmtree(q)
+                    elif q.exists():
+                        q.unlink()
         lo, hi = min(counts), max(counts)
         if hi > lo:
             for name in dict.fromkeys(k for _, k in peaks):
                 g = (peaks[(hi, name)] - peaks[(lo, name)]) / (hi - lo) * 1000
-                print(f"{name:15s}: peak RSS {peaks[(lo, name)]:.1f} MiB at {lo} files, {peaks[(hi, name)]:.1f} MiB "
+                print(f"{name:17s}: peak RSS {peaks[(lo, name)]:.1f} MiB at {lo} files, {peaks[(hi, name)]:.1f} MiB "
                       f"at {hi}: {g:+.2f} MiB per 1,000 files")
     return 0
 

@@ -814,6 +814,10 @@ def _output_layout(path, layout: str) -> bool:
         return False
     if p.exists() and not p.is_dir():
         raise ConfigError("path", text, "a folder for the feature table, not a file")
+    here = Path.cwd().resolve()
+    if p.is_dir() and (p.resolve() == here or p.resolve() in here.parents):
+        raise ConfigError("path", text, "a file, or a folder for the feature table, not the working folder or one "
+                          "that holds it (it would be replaced)", hint="name a folder in it, e.g. features/")
     if p.is_dir():
         others = sorted(q.name for q in p.iterdir() if not is_feature_folder_file(q.name))
         if others:

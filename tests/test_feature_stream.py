@@ -147,3 +147,13 @@ def test_an_empty_result_gives_a_folder_of_one_empty_file(tmp_path):
     report = write_feature_table([tmp_path / "x.csv"], tmp_path / "f", progress=False, layout="folder")
     assert report.n_ok == 0 and len(pd.read_parquet(tmp_path / "f")) == 0
     assert [p.name for p in (tmp_path / "f").iterdir()] == ["part-00000.parquet"]
+
+
+def test_the_working_folder_is_never_a_feature_folder(tmp_path, mixed_folder, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    for target in (".", "./", str(tmp_path)):
+        with pytest.raises(ConfigError, match="not the working folder"):
+            write_feature_table([mixed_folder], target, progress=False)
+    assert list(work.iterdir()) == []
