@@ -82,6 +82,10 @@ from a one-off script that did the same), the peak rises +9.7 /
 +14.2 / +17.6 MB at 500 / 5,000 / 20,000 files: 0.23 kB a file between the last two, about three times the
 Python objects ``tracemalloc`` sees (each file's name and families in the report, the run's arrays).
 
+And past the folder's first full group (``python bench/features_memory.py --files 2000,5000 --jobs 2 --layouts
+folder``, the same machine): 321.7 / 323.1 MiB at 2,000 / 5,000 files, +0.47 MiB per 1,000 files, inside a single
+run's spread of 2-4 MiB and near the bookkeeping's 0.23 kB a file.
+
 Run::
 
     python bench/features_memory.py [--files 500,5000] [--jobs 1,2] [--layouts file,folder] [--folder DIR]
