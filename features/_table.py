@@ -679,7 +679,8 @@ def write_feature_table(
     each, all under the same schema, each written and closed in turn, the
     folder written under a temporary name and renamed into place.  The
     parent then holds one group and one file's footer whatever the rows:
-    its peak does not grow with the files.  ``pandas.read_parquet``,
+    writing the table takes no more memory for more files (what grows is
+    the report, about 0.23 kB a file).  ``pandas.read_parquet``,
     ``pyarrow.parquet.read_table`` and ``dask.dataframe.read_parquet`` read
     the folder as one table, in order (``planetvib train`` and ``evaluate``
     take it as they take a file).
