@@ -63,6 +63,11 @@ from planetvib.errors import ConfigError, RecordingError
 
 SPEC_FILE = "dataset.json"
 MANIFEST_FILE = "manifest.parquet"
+#: Rows of a row group of ``manifest.parquet``: a reader of its rows in batches (``planetvib features``) decodes
+#: a whole row group at a time, so one group of every run made the feature stage's parent hold ~0.3 kB a run
+#: (+5.6 MB from 500 to 20,000 runs, ``bench/features_memory.py --bookkeeping``); the footer's entries of the
+#: groups, ~0.5 kB each a column, make groups of 1,024 rows cost about 1 MB at 100,000 runs.
+MANIFEST_ROW_GROUP_ROWS = 1024
 RUNS_DIR = "runs"
 #: Version 2 added the encoder fields; a version-1 spec (every dataset made
 #: before encoders) reads back with ``encoders=()``, so that its runs, and
@@ -455,12 +460,13 @@ def _row(run: PlannedRun, status: str, labels: dict | None, error: str = "", siz
 
 
 def write_manifest(folder: Path, rows: list[dict]) -> Path:
-    """Write ``manifest.parquet`` atomically (temporary name, then rename)."""
+    """Write ``manifest.parquet`` atomically (temporary name, then rename), in row groups of
+    :data:`MANIFEST_ROW_GROUP_ROWS` rows."""
     import pandas as pd
     df = pd.DataFrame(rows)
     path = Path(folder) / MANIFEST_FILE
     with atomic_path(path) as tmp:
-        df.to_parquet(tmp, index=False)
+        df.to_parquet(tmp, index=False, row_group_size=MANIFEST_ROW_GROUP_ROWS)
     return path
 
 

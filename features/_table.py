@@ -73,8 +73,14 @@ class FeatureReport:
     warnings : list of (str, str)
         ``(file, message)`` for every warning raised while processing a file
         (in the workers too).
-    families : dict of str to dict
-        Per file, ``{"computed": [...], "skipped": {family: reason}}``.
+    family_kinds : list of dict
+        The files grouped by the families computed in them, one entry per
+        kind of file in the order of its first file: ``{"families":
+        {"computed": [...], "skipped": {family: reason}, ...}, "n_files":
+        k, "files": [...]}``, where the kind with the most files has
+        ``"files": None`` (every processed file listed under no other kind;
+        :meth:`families_of`).  A dataset's files are usually all of one
+        kind: the report then holds no name of a processed file.
     unlabelled : list of str
         The files no row of the user's labels matched (with ``labels=``).
     unused_labels : list of str
@@ -83,20 +89,27 @@ class FeatureReport:
         Files whose rows came from the checkpoint of an interrupted run.
 
     Every list is part of the table's ``attrs["report"]`` (:meth:`to_dict`),
-    so it is kept whole: a few hundred bytes a file (one shared families dict
-    per kind of file), while the rows never stay in the parent
+    so it is kept whole.  It grows with the files only by the files that
+    need saying: the skipped ones, those with warnings, those of a rarer
+    kind (a list of every file's families was ~0.13 kB a file in the
+    parent, and as much again in the footer; ``bench/features_memory.py
+    --bookkeeping``), while the rows never stay in the parent
     (:func:`write_feature_table`).
 
     Examples
     --------
     >>> from planetvib.features import FeatureReport
-    >>> rep = FeatureReport(n_files=3, n_ok=2, n_windows=4, skipped=[("c.mcap", "holds no whole window")],
-    ...                     families={f: {"computed": ["time"], "skipped": {"mesh": "no kinematics"}}
-    ...                               for f in ("a.mcap", "b.mcap")})
+    >>> rep = FeatureReport(n_files=4, n_ok=3, n_windows=6, skipped=[("c.mcap", "holds no whole window")],
+    ...                     family_kinds=[{"families": {"computed": ["time"], "skipped": {"mesh": "no kinematics"}},
+    ...                                    "n_files": 2, "files": None},
+    ...                                   {"families": {"computed": ["time", "mesh"], "skipped": {}},
+    ...                                    "n_files": 1, "files": ["d.mcap"]}])
     >>> print(rep.summary())
-    features: 3 files, 2 processed (4 windows), 1 skipped
+    features: 4 files, 3 processed (6 windows), 1 skipped
       skipped c.mcap: holds no whole window
       family mesh skipped in 2 file(s): no kinematics
+    >>> rep.families_of("d.mcap")["computed"], rep.families_of("a.mcap")["computed"]
+    (['time', 'mesh'], ['time'])
     >>> rep.n_skipped, rep.to_dict()["skipped"]
     (1, [['c.mcap', 'holds no whole window']])
     """
@@ -106,7 +119,7 @@ class FeatureReport:
     n_windows: int = 0
     skipped: list[tuple[str, str]] = field(default_factory=list)
     warnings: list[tuple[str, str]] = field(default_factory=list)
-    families: dict[str, dict] = field(default_factory=dict)
+    family_kinds: list[dict] = field(default_factory=list)
     unlabelled: list[str] = field(default_factory=list)
     unused_labels: list[str] = field(default_factory=list)
     #: files whose rows came from the checkpoint of an interrupted run
@@ -120,11 +133,12 @@ class FeatureReport:
         """One line for the CLI, then one line per skipped file."""
         skipped_fams: dict[str, list] = {}   # family -> [files, first reason]
         nan_lines: dict[str, list] = {}      # feature -> [files, first reason]
-        for fam in self.families.values():
+        for kind in self.family_kinds:
+            fam, n = kind["families"], kind["n_files"]
             for name, why in fam.get("skipped", {}).items():
-                skipped_fams.setdefault(name, [0, why])[0] += 1
+                skipped_fams.setdefault(name, [0, why])[0] += n
             for name, why in (fam.get("nan") or {}).items():
-                nan_lines.setdefault(name, [0, why])[0] += 1
+                nan_lines.setdefault(name, [0, why])[0] += n
         line = (f"features: {self.n_files} files, {self.n_ok} processed ({self.n_windows} windows), "
                 f"{self.n_skipped} skipped")
         if self.n_resumed:
@@ -144,10 +158,23 @@ class FeatureReport:
                          + ", ".join(self.unused_labels[:5]) + (" ..." if len(self.unused_labels) > 5 else ""))
         return "\n".join([line] + [f"  skipped {f}: {why}" for f, why in self.skipped] + extra)
 
+    def families_of(self, file: str) -> dict | None:
+        """The families of a processed file (its kind's, :attr:`family_kinds`); None when no file was processed.
+
+        A file that is not one of the report's processed files gets the most
+        common kind's families: the report does not list that kind's files."""
+        common = None
+        for kind in self.family_kinds:
+            if kind["files"] is None:
+                common = kind["families"]
+            elif file in kind["files"]:
+                return kind["families"]
+        return common
+
     def to_dict(self) -> dict:
         return {"n_files": self.n_files, "n_ok": self.n_ok, "n_windows": self.n_windows,
                 "n_skipped": self.n_skipped, "skipped": [list(s) for s in self.skipped],
-                "warnings": [list(w) for w in self.warnings], "families": self.families,
+                "warnings": [list(w) for w in self.warnings], "family_kinds": self.family_kinds,
                 "unlabelled": list(self.unlabelled), "unused_labels": list(self.unused_labels),
                 "n_resumed": self.n_resumed}
 
@@ -656,8 +683,8 @@ def write_feature_table(
     parquet file per recording, as :func:`feature_table`'s ``checkpoint``),
     written by the worker that computed them (on a dask cluster, whose
     workers may not see this folder, by the parent).  The parent keeps what
-    it reports (reasons, warnings, each file's families, one copy of each
-    set of column names) and a few bytes a file; a dataset's manifest is
+    it reports (reasons, warnings, the files of each kind but the most
+    common, one copy of each set of column names) and a few bytes a file; a dataset's manifest is
     read from its file a batch of rows at a time, and the tasks are made
     from it as the workers take them.  At the end the parts are streamed, in input order, into one
     parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row group
@@ -1257,7 +1284,31 @@ def _guarded_one(task):
 
 
 def _collect(inputs, results: _Results, report) -> array.array:
-    """Fill the report from the results; the indices of the files with rows, in input order."""
+    """Fill the report from the results; the indices of the files with rows, in input order.
+
+    The files are grouped by the families computed in them
+    (:attr:`FeatureReport.family_kinds`): counted first from the results'
+    arrays, then walked, and only the files of the kinds other than the
+    most common are named."""
+    kind_of: dict[int, int] = {}                    # shape index -> kind index
+    kinds: dict[str, int] = {}                      # the families as JSON -> kind index
+    report.family_kinds = []
+    for k, (fams, _, _) in enumerate(results.shapes):
+        key = json.dumps(fams, sort_keys=True, default=str)
+        if key not in kinds:
+            kinds[key] = len(report.family_kinds)
+            report.family_kinds.append({"families": fams, "n_files": 0, "files": []})
+        kind_of[k] = kinds[key]
+    first: dict[int, int] = {}                      # kind -> its first file's position, for the order
+    for i in range(len(results.state)):
+        if results.state[i] == _OK:
+            kind = report.family_kinds[kind_of[results.shape[i]]]
+            kind["n_files"] += 1
+            first.setdefault(kind_of[results.shape[i]], i)
+    used = sorted(first, key=first.get)
+    common = max(used, key=lambda k: report.family_kinds[k]["n_files"]) if used else None
+    if common is not None:
+        report.family_kinds[common]["files"] = None
     order = array.array("q")
     for i, (file, _, _) in enumerate(inputs):
         state = results.state[i]
@@ -1269,8 +1320,11 @@ def _collect(inputs, results: _Results, report) -> array.array:
             continue
         report.n_ok += 1
         report.n_windows += results.rows[i]
-        report.families[file] = results.shapes[results.shape[i]][0]
+        k = kind_of[results.shape[i]]
+        if k != common:
+            report.family_kinds[k]["files"].append(file)
         order.append(i)
+    report.family_kinds = [report.family_kinds[k] for k in used]
     return order
 
 

@@ -178,7 +178,10 @@ def test_the_table_of_many_files_is_written_in_groups_of_about_the_square_root_o
     # the attrs once in the footer, no Arrow schema beside them (that held them a second time)
     assert list(meta.metadata) == [b"PANDAS_ATTRS"]
     back = pd.read_parquet(out)
-    assert back.attrs["report"]["n_ok"] == 150 and len(back.attrs["report"]["families"]) == 150
+    assert back.attrs["report"]["n_ok"] == 150
+    # one kind of file: the report names none of the 150 (a list of every file's families grew with them)
+    assert back.attrs["report"]["family_kinds"] == [{"families": {"computed": ["time"], "skipped": {}},
+                                                     "n_files": 150, "files": None}]
     assert back["acc.rms"].tolist() == [0.1 * i for i in range(153) if i % 50 != 9]
 
 
@@ -195,7 +198,7 @@ def _python_peak(tmp_path, n) -> float:
     return peak
 
 
-def test_the_parents_bookkeeping_is_a_few_hundred_bytes_a_file(tmp_path, monkeypatch):
+def test_the_parents_bookkeeping_is_a_few_tens_of_bytes_a_file(tmp_path, monkeypatch):
     shape = T._Saved(n_rows=1, families={"computed": ["time"], "skipped": {}}, features=("acc.rms",),
                      columns=("file", "window", "t_start_s", "seed", "acc.rms"))
     monkeypatch.setattr(T, "_one", lambda task: (shape, "", []))
@@ -203,9 +206,10 @@ def test_the_parents_bookkeeping_is_a_few_hundred_bytes_a_file(tmp_path, monkeyp
     monkeypatch.setattr(T, "MANIFEST_ROWS_PER_SLICE", 100)    # a slice's dicts the same at both sizes
     _python_peak(tmp_path / "warm", 2000)       # the interpreter's own tables (interned path parts) grown once
     per_file = (_python_peak(tmp_path, 2000) - _python_peak(tmp_path, 200)) / 1800
-    # what stays is the report's (each file's name in its families, the skipped files): the lists of tasks,
-    # labels and results per file cost 1.8 kB a file before
-    assert per_file < 400, f"{per_file:.0f} bytes a file"
+    # what stays is the results' arrays (29 bytes a file) and the report's skipped files (one in 50 here): 59
+    # bytes a file measured; the lists of tasks, labels and results per file cost 1.8 kB a file before, every
+    # file's name and families in the report 166 bytes
+    assert per_file < 120, f"{per_file:.0f} bytes a file"
 
 
 def test_a_bad_manifest_is_one_error_before_any_work(tmp_path):
@@ -232,3 +236,38 @@ def test_a_dataset_named_relative_to_the_working_folder_finds_its_runs(tmp_path,
     files = [f for f, _, _ in T._Inputs(["ds"])]
     assert files == [os.path.join("ds", "runs", f"r{i:05d}.mcap") for i in range(3)]
     assert all(os.path.isfile(f) for f in files)
+
+
+def test_a_manifest_is_written_in_row_groups_a_batch_reader_can_take_one_at_a_time(tmp_path, monkeypatch):
+    # a reader in batches decodes a whole row group: one group of every run held ~0.3 kB a run in the parent
+    from planetvib.data import _dataset as D
+
+    monkeypatch.setattr(D, "MANIFEST_ROW_GROUP_ROWS", 100)
+    rows = [{"file": f"runs/r{i:05d}.mcap", "status": "done", "seed": i} for i in range(250)]
+    path = D.write_manifest(tmp_path, rows)
+    meta = pq.ParquetFile(path).metadata
+    assert (meta.num_row_groups, meta.row_group(0).num_rows, meta.row_group(2).num_rows) == (3, 100, 50)
+    assert [lab["seed"] for _, lab, _ in T._Inputs([tmp_path])] == list(range(250))
+
+
+def test_the_report_names_only_the_files_of_the_rarer_kinds(tmp_path):
+    from planetvib.features import FeatureReport
+
+    results = T._Results(5, keyed=False)
+    a = T._Saved(n_rows=1, families={"computed": ["time"], "skipped": {"mesh": "no kinematics"}},
+                 features=("x.rms",), columns=("file", "x.rms"))
+    b = T._Saved(n_rows=2, families={"computed": ["time", "mesh"], "skipped": {}}, features=("x.rms", "x.mesh1"),
+                 columns=("file", "x.rms", "x.mesh1"))
+    a2 = T._Saved(n_rows=1, families=a.families, features=("x.rms", "y.rms"), columns=("file", "x.rms", "y.rms"))
+    for i, shape in [(0, b), (1, a), (2, a2), (4, a)]:      # a2: other columns, the same families as a
+        results.record(i, shape, "", [])
+    results.record(3, None, "unreadable", [])
+    files = [(f"f{i}.mcap", {}, "") for i in range(5)]
+    report = FeatureReport(n_files=5)
+    order = T._collect(files, results, report)
+    assert list(order) == [0, 1, 2, 4] and report.n_windows == 5 and report.skipped == [("f3.mcap", "unreadable")]
+    assert report.family_kinds == [{"families": b.families, "n_files": 1, "files": ["f0.mcap"]},
+                                   {"families": a.families, "n_files": 3, "files": None}]
+    assert [report.families_of(f"f{i}.mcap")["computed"] for i in (0, 1, 2, 4)] == [["time", "mesh"]] + [["time"]] * 3
+    assert "family mesh skipped in 3 file(s): no kinematics" in report.summary()
+    assert FeatureReport().families_of("x.mcap") is None

@@ -94,7 +94,7 @@ def test_a_line_above_the_passband_is_nan_with_its_reason_not_an_attenuated_valu
     part, so the line is NaN and the report says why; the TSA cannot hold the mesh there either."""
     df, rep = sweep[0.95]
     assert df["acc.mesh1"].isna().all()
-    fams = next(iter(rep.families.values()))
+    fams = rep.families_of(df["file"].iloc[0])
     assert "passband" in fams["nan"]["mesh1"]
     assert "tsa" in fams["skipped"]
     assert "acc.er" not in df.columns or df["acc.er"].isna().all()
@@ -103,7 +103,7 @@ def test_a_line_above_the_passband_is_nan_with_its_reason_not_an_attenuated_valu
 def test_lines_inside_the_passband_are_reported_and_above_it_nan(sweep):
     # 0.9 of Nyquist is the passband's edge: the mesh line is in, its upper sidebands are out
     df, rep = sweep[0.9]
-    fams = next(iter(rep.families.values()))
+    fams = rep.families_of(df["file"].iloc[0])
     assert "mesh1" not in fams["nan"]
     assert df["acc.mesh1.sb+1c"].isna().all() and "passband" in fams["nan"]["mesh1.sb+1c"]
     assert df["acc.mesh1.sb-1c"].notna().all()
