@@ -83,11 +83,11 @@ def _cmd_features(args) -> int:
         opts["kinematics"] = kin
     # each file's rows are kept here as they come: a killed run started again resumes
     parts = out.parent / f".{out.name}.parts"
-    # written as it grows, on bounded memory; "extraction": what scoring must do again to get the same features
+    # written as it grows, on bounded memory; its attrs["extraction"] says what scoring must do again to get the
+    # same features (features._table.extraction_attrs)
     rep = write_feature_table(args.inputs, out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.quiet,
                               labels=args.labels, read_options=_read_options(args), checkpoint=parts,
-                              attrs={"extraction": dict(_extraction_options(args))}, write_empty=False,
-                              layout="folder" if as_folder else "file", **opts)
+                              write_empty=False, layout="folder" if as_folder else "file", **opts)
     summary = _flags_in_text(rep.summary(), FLAGS["features"])
     if rep.n_ok == 0 and len(rep.skipped) == 1:
         # one file, skipped: its reason goes into the error line alone, not twice

@@ -596,7 +596,10 @@ def feature_table(
         The rows of every processed file, in input order; columns as
         :func:`extract_features` (a column missing in a file is NaN there).
         ``attrs["families"]`` has the families computed in any file and
-        those skipped in some, ``attrs["report"]`` the report as a dict.
+        those skipped in some, ``attrs["report"]`` the report as a dict,
+        ``attrs["extraction"]`` the options the features were extracted with
+        (:func:`extraction_attrs`: a model trained on the table scores with
+        them).
     report : FeatureReport
         Files processed and skipped (with reasons), warnings, families.
 
@@ -657,7 +660,7 @@ def feature_table(
         table = table[first + [c for c in feature_cols if c in table.columns]]
     else:
         table = _empty_table()
-    table.attrs = _table_attrs(results, order, report)
+    table.attrs = _table_attrs(results, order, report, options)
     return table, report
 
 
@@ -814,7 +817,7 @@ def write_feature_table(
             files = _Walk(lambda: (os.path.join(parts, f"{results.part_name(i)}.parquet") for i in order),
                           len(order))
             _stream_parts(files, target, feature_cols=_feature_order(results, order),
-                          attrs={**_table_attrs(results, order, report), **dict(attrs or {})},
+                          attrs={**_table_attrs(results, order, report, options), **dict(attrs or {})},
                           rows_per_group=rows_per_row_group or (FOLDER_FILE_ROWS if as_folder
                                                                 else _rows_per_group(report.n_windows)),
                           folder=as_folder)
@@ -1340,7 +1343,7 @@ def _feature_order(results: _Results, order) -> list[str]:
     return list(cols)
 
 
-def _table_attrs(results: _Results, order, report) -> dict:
+def _table_attrs(results: _Results, order, report, options: Mapping) -> dict:
     computed: set[str] = set()
     skipped_any: dict[str, str] = {}
     for fams, _, _ in _shapes_in_order(results, order):
@@ -1348,7 +1351,35 @@ def _table_attrs(results: _Results, order, report) -> dict:
         for k, v in fams.get("skipped", {}).items():
             skipped_any.setdefault(k, v)
     return {"families": {"computed": [f for f in FAMILIES if f in computed], "skipped": skipped_any},
-            "report": report.to_dict()}
+            "report": report.to_dict(), "extraction": extraction_attrs(options)}
+
+
+def extraction_attrs(options: Mapping) -> dict:
+    """The options a table's features were extracted with, as its ``attrs["extraction"]`` keeps them.
+
+    A model trained on the table keeps them in its card, and scoring
+    extracts a recording's features with them
+    (``planetvib.detect._files.card_extraction``): the window length and the
+    sidebands always (their defaults when not given), the window in seconds,
+    the channels, the harmonics, the bands and the samples per revolution
+    when given; never the kinematics, which belong to each recording.
+
+    Examples
+    --------
+    >>> extraction_attrs({})
+    {'window_revs': 4.0, 'sidebands': 3}
+    >>> extraction_attrs({"window_revs": 8, "channels": ("ring2.ax",), "kinematics": object()})
+    {'window_revs': 8, 'sidebands': 3, 'channels': ['ring2.ax']}
+    """
+    from planetvib import vocab
+
+    ext = {"window_revs": options.get("window_revs", vocab.DEFAULT_WINDOW_REVS),
+           "sidebands": options.get("sidebands", vocab.DEFAULT_SIDEBANDS)}
+    for k in ("window_s", "channels", "harmonics", "bands_hz", "samples_per_rev"):
+        v = options.get(k)
+        if v is not None:
+            ext[k] = [list(x) if isinstance(x, tuple) else x for x in v] if isinstance(v, (list, tuple)) else v
+    return ext
 
 
 def save_features(df: pd.DataFrame, path: str | os.PathLike) -> Path:

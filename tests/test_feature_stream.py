@@ -157,3 +157,19 @@ def test_the_working_folder_is_never_a_feature_folder(tmp_path, mixed_folder, mo
         with pytest.raises(ConfigError, match="not the working folder"):
             write_feature_table([mixed_folder], target, progress=False)
     assert list(work.iterdir()) == []
+
+
+def test_a_table_made_in_python_keeps_its_extraction_options_for_scoring(mixed_folder, in_memory, tmp_path):
+    # feature_table and write_feature_table store them as `planetvib features` does: a model trained on an API
+    # table scored with planetvib's default windows, whatever windows it was trained on
+    from planetvib.detect._files import card_extraction
+    from planetvib.detect._model import _attrs_extraction
+
+    assert in_memory[0].attrs["extraction"] == {"window_revs": 4.0, "sidebands": 3}
+    files = [mixed_folder / "r0.mcap", mixed_folder / "r1.mcap"]
+    df, _ = feature_table(files, progress=False, window_s=0.2, sidebands=2)
+    assert df.attrs["extraction"] == {"window_revs": 4.0, "sidebands": 2, "window_s": 0.2}
+    assert card_extraction({"extraction": _attrs_extraction(df)}) == {"window_revs": 4.0, "sidebands": 2,
+                                                                       "window_s": 0.2}
+    write_feature_table(files, tmp_path / "f.parquet", progress=False, window_s=0.2, sidebands=2)
+    assert pd.read_parquet(tmp_path / "f.parquet").attrs["extraction"] == df.attrs["extraction"]
