@@ -213,12 +213,18 @@ def _write_part(folder: Path, key: str, df: pd.DataFrame, ws: list[str]) -> None
     from planetvib._io import atomic_path
 
     # the attrs go into the file's metadata by hand: pandas deep-copies a frame's attrs on every column
-    # access, which made writing a part with its ~1,000 feature names cost seconds
+    # access, which made writing a part with its ~1,000 feature names cost seconds.  A part is a few rows of
+    # ~1,000 columns, so its footer is most of it: no statistics, no dictionary pages, no Arrow schema (which
+    # held the attrs a second time), the attrs once in the footer: 0.42 times the size of pyarrow's defaults,
+    # written in 0.79 times the time, read as fast, the same frame back (bench/part_files.py)
     attrs = {**df.attrs, "warnings": list(ws)}
-    table = _arrow_table(df).replace_schema_metadata(_attrs_metadata(attrs))
+    table = _arrow_table(df)
     folder.mkdir(exist_ok=True)
     with atomic_path(folder / f"{key}.parquet") as tmp:
-        pq.write_table(table, tmp)
+        with pq.ParquetWriter(tmp, table.schema, store_schema=False, write_statistics=False,
+                              use_dictionary=False) as writer:
+            writer.write_table(table)
+            writer.add_key_value_metadata(_attrs_metadata(attrs))
 
 
 def _attrs_metadata(attrs: dict) -> dict:
