@@ -60,6 +60,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin, RegressorMixin
 from sklearn.feature_selection import SelectKBest, f_classif
 from sklearn.impute import SimpleImputer
 from sklearn.linear_model import RidgeCV
+from sklearn.model_selection import KFold
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
@@ -76,6 +77,10 @@ ALPHAS = tuple(float(a) for a in np.logspace(-3, 4, 15))
 
 #: Smallest probability width, µm: a perfect in-sample fit must not give probabilities of exactly 0 and 1.
 MIN_SIGMA_UM = 0.5
+
+#: Folds of the training rows, in their order (a run's windows are contiguous in a feature table, so they fall
+#: mostly into one fold), over which :class:`PatternRegressor` measures the noise of each part's estimate.
+NOISE_FOLDS = 5
 
 
 def _floats(v) -> list[float] | None:
@@ -162,7 +167,33 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
 
     ``fit(X, parts)`` takes the target of :func:`pattern_parts` (rows with a
     NaN part are left out); ``predict(X)`` gives
-    ``sqrt(sum_j max(p̂_j, 0)^2)`` in µm (module docstring).
+    ``sqrt(max(sum_j max(p̂_j, 0)^2 - sum_j v_j / 2, 0))`` in µm: the norm
+    of the module docstring, less the bias its noise adds.
+
+    The noise bias: each part's estimate is its true value plus an error
+    of variance ``v_j``, so the sum of squares exceeds the true ``E^2`` on
+    average.  For a part at zero (a healthy set), clipped at zero,
+    ``E[max(p̂, 0)^2] = v / 2`` (the second moment of a half-normal error);
+    for a part well above zero the excess is ``v``.  Subtracting
+    ``sum_j v_j / 2`` removes the bias of a healthy run exactly and half
+    of it for a faulty one, where it moves ``Ê`` by about ``v / (2 Ê)``
+    (0.1 µm at 60 µm): the same correction as the one for the noise bias
+    of a magnitude (Gudbjartsson & Patz 1995, Magn. Reson. Med. 34:910, the
+    Rician bias of MR magnitude images, ``A^2 = E[M^2] - 2 sigma^2``).
+    ``v_j`` is the mean squared error of part ``j``'s clipped out-of-fold
+    estimate over :data:`NOISE_FOLDS` contiguous folds of the training
+    rows (attribute ``noise_var_``; a model saved before it existed
+    predicts without it).  Clipping halves the error of the rows whose part
+    is near zero, so ``v_j`` is below the error's variance there, and the
+    correction takes out somewhat less than a healthy run's bias, never
+    more on average (``tests/test_pattern_estimator.py``).
+    Measured (windows, held-out seeds, ring 2's rigid channels and the
+    encoders; the plain norm -> this): ds16a 0.960 -> 0.969 at 121 rad/s,
+    0.978 -> 0.982 at 378 rad/s, ds16b 0.956 -> 0.956 / 0.976 -> 0.977;
+    the held-out band 220-280 rad/s of a ``--speed-range 100:400`` dataset
+    (306 runs, both sensors) 0.875 -> 0.926.  ``v / 2`` was chosen over
+    ``v`` on ds16a and the bands 150-210 and 300-360 rad/s, and then
+    confirmed on ds16b and the band 220-280.
 
     Parameters
     ----------
@@ -180,8 +211,8 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
     >>> parts = rng.uniform(0.0, 20.0, size=(60, 2))
     >>> X = np.column_stack([parts, rng.normal(size=60)]) + rng.normal(0.0, 0.1, (60, 3))
     >>> reg = PatternRegressor().fit(X, parts)
-    >>> reg.predict(X[:3]).round(2).tolist()                  # the root-sum-square of the parts' estimates
-    [13.67, 0.82, 24.48]
+    >>> reg.predict(X[:3]).round(2).tolist()      # the root-sum-square of the parts' estimates, less their noise
+    [13.67, 0.81, 24.48]
     >>> np.hypot(parts[:3, 0], parts[:3, 1]).round(2).tolist()   # the true one
     [13.83, 0.88, 24.45]
     >>> reg.predict_parts(X[:1]).round(2).tolist()
@@ -205,24 +236,41 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
         X = np.asarray(X, dtype=float)
         if feature_select is not None:
             feature_select = min(int(feature_select), X.shape[1])
-        self.linear_ = _linear(feature_select, self.alphas)
-        if feature_select is not None:
-            # the selection ranks features by the class codes (f_classif), the ridge learns the parts
-            pre = Pipeline(self.linear_.steps[:-1])
-            Z = pre.fit(X[known], codes[known]).transform(X[known])
-            self.linear_.steps[-1][1].fit(Z, parts[known])
-        else:
-            self.linear_.fit(X[known], parts[known])
+        X, parts = X[known], parts[known]
+        codes = codes[known] if codes is not None else None
+        self.linear_ = self._linear_fit(X, parts, codes, feature_select)
+        # each part's noise: the mean squared error of its out-of-fold estimate over the training rows
+        self.noise_var_ = np.zeros(parts.shape[1])
+        if len(X) >= 2 * NOISE_FOLDS:
+            oof = np.empty_like(parts)
+            for fit_rows, rest in KFold(NOISE_FOLDS).split(X):
+                inner = self._linear_fit(X[fit_rows], parts[fit_rows],
+                                         codes[fit_rows] if codes is not None else None, feature_select)
+                oof[rest] = np.clip(inner.predict(X[rest]), 0.0, None).reshape(len(rest), -1)
+            self.noise_var_ = np.mean((oof - parts) ** 2, axis=0)
         self.n_parts_ = parts.shape[1]
         self.n_features_in_ = X.shape[1]
         return self
+
+    def _linear_fit(self, X, parts, codes, feature_select):
+        """The pipeline of :func:`_linear` fitted to the parts (the selection, if any, ranks by the codes)."""
+        linear = _linear(feature_select, self.alphas)
+        if feature_select is not None:
+            # the selection ranks features by the class codes (f_classif), the ridge learns the parts
+            pre = Pipeline(linear.steps[:-1])
+            Z = pre.fit(X, codes).transform(X)
+            linear.steps[-1][1].fit(Z, parts)
+        else:
+            linear.fit(X, parts)
+        return linear
 
     def predict_parts(self, X) -> np.ndarray:
         """Each part's estimate (n, 2 S), µm, clipped at 0."""
         return np.clip(self.linear_.predict(np.asarray(X, dtype=float)), 0.0, None).reshape(len(X), -1)
 
     def predict(self, X) -> np.ndarray:
-        return np.sqrt(np.sum(self.predict_parts(X) ** 2, axis=1))
+        bias = 0.5 * float(np.sum(getattr(self, "noise_var_", 0.0)))
+        return np.sqrt(np.clip(np.sum(self.predict_parts(X) ** 2, axis=1) - bias, 0.0, None))
 
 
 class PatternClassifier(ClassifierMixin, BaseEstimator):

@@ -183,3 +183,32 @@ def test_a_pattern_model_trains_evaluates_saves_and_scores(tmp_path):
     est = {r["file"]: r["eccentricity_um"] for r in got}
     truth = df.groupby("file")["eccentricity_um"].first()
     assert np.mean([abs(est[f] - truth[f]) for f in truth.index]) < 3.0
+
+
+def test_the_noise_of_the_parts_is_taken_out_of_their_norm():
+    """A healthy set's parts are 0 and their estimates noise: the plain norm of the clipped estimates sits at
+    about sqrt(sum v_j / 2) above 0, which the correction removes; a large eccentricity moves by ~v / (2 E)."""
+    import numpy as np
+
+    from planetvib.detect._patterns import PatternRegressor
+
+    rng = np.random.default_rng(3)
+    n = 600
+    parts = np.zeros((n, 2))
+    parts[200:] = rng.uniform(0.0, 40.0, size=(n - 200, 2))          # the first 200 rows healthy
+    sd = 3.0
+    X = np.column_stack([parts + rng.normal(0.0, sd, (n, 2)), rng.normal(size=(n, 3))])
+    idx = rng.permutation(n)                                             # healthy rows in every fold
+    reg = PatternRegressor().fit(X[idx], parts[idx])
+    # each part's clipped out-of-fold error: the feature noise, less where clipping at 0 halves it (healthy rows)
+    assert np.all((reg.noise_var_ > 0.6 * sd ** 2) & (reg.noise_var_ < 1.1 * sd ** 2))
+    Xt = np.column_stack([rng.normal(0.0, sd, (400, 2)), rng.normal(size=(400, 3))])   # fresh healthy rows
+    plain = np.sqrt((reg.predict_parts(Xt) ** 2).sum(axis=1))
+    corrected = reg.predict(Xt)
+    assert plain.mean() > 2.0 and corrected.mean() < 0.6 * plain.mean()
+    # the mean square of the plain norm at zero is half the error variance of each part (half-normal): the
+    # correction subtracts less than that, never more on average
+    assert reg.noise_var_.sum() / 2 < np.mean(plain ** 2) < 2 * sd ** 2
+    big = np.array([[40.0, 40.0, 0.0, 0.0, 0.0]])
+    shift = np.sqrt((reg.predict_parts(big) ** 2).sum()) - reg.predict(big)[0]
+    assert 0.0 < shift < reg.noise_var_.sum() / (2 * 50.0)               # ~v / (2 E) at E = 57 µm
