@@ -86,6 +86,23 @@ And past the folder's first full group (``python bench/features_memory.py --file
 folder``, the same machine): 321.7 / 323.1 MiB at 2,000 / 5,000 files, +0.47 MiB per 1,000 files, inside a single
 run's spread of 2-4 MiB and near the bookkeeping's 0.23 kB a file.
 
+Measured last (2026-12-25, AMD EPYC, shared, after the manifest's row groups of 1,024 rows, the report's
+files grouped by kind and the slimmer checkpoint parts: ``python bench/features_memory.py --bookkeeping``,
+then ``--files 2000,5000 --jobs 2 --layouts folder --bookkeeping``), peak RSS (+ MiB per 1,000 files):
+
+=====================  ============================  ============================  ============================
+                       ``--jobs 1``, 500 / 5,000     ``--jobs 2``, 500 / 5,000     ``--jobs 2``, 2,000 / 5,000
+=====================  ============================  ============================  ============================
+one file               334.5 / 342.8 MiB (+1.85)     312.9 / 327.8 MiB (+3.31)
+a folder               338.1 / 346.4 MiB (+1.85)     312.9 / 324.4 MiB (+2.57)     324.3 / 322.4 MiB (-0.64)
+bookkeeping            242.8 / 243.0 MiB (+0.03)                                   242.9 / 243.0 MiB (+0.02)
+=====================  ============================  ============================  ============================
+
+The bookkeeping is flat: the manifest's batch reader decoded its one row group of every run whole (0.3 kB a
+run), the report named every file with its families (0.13 kB a file).  The folder's rise from 500 to 5,000
+files is its one group filling up to its 1,024 rows (500 at 500 files: 4.4 MB of values, and the writer's
+encoded pages of it); from 2,000 files on, every group is full and the peak stays within a run's spread.
+
 Run::
 
     python bench/features_memory.py [--files 500,5000] [--jobs 1,2] [--layouts file,folder] [--folder DIR]

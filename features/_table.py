@@ -715,8 +715,9 @@ def write_feature_table(
     each, all under the same schema, each written and closed in turn, the
     folder written under a temporary name and renamed into place.  The
     parent then holds one group and one file's footer whatever the rows:
-    writing the table takes no more memory for more files (what grows is
-    the report, about 0.23 kB a file).  ``pandas.read_parquet``,
+    its peak does not grow with the files (the bookkeeping is a few tens of
+    bytes a file and the report names only the files that need it,
+    :class:`FeatureReport`).  ``pandas.read_parquet``,
     ``pyarrow.parquet.read_table`` and ``dask.dataframe.read_parquet`` read
     the folder as one table, in order (``planetvib train`` and ``evaluate``
     take it as they take a file).
