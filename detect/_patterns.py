@@ -81,6 +81,9 @@ MIN_SIGMA_UM = 0.5
 #: Folds of the training rows, in their order (a run's windows are contiguous in a feature table, so they fall
 #: mostly into one fold), over which :class:`PatternRegressor` measures the noise of each part's estimate.
 NOISE_FOLDS = 5
+#: The out-of-fold R^2 above which a part's estimate counts as the part plus noise, and its noise is taken out
+#: of the norm (below it the estimate is mostly the training mean, a sensor that cannot see the part).
+NOISE_MIN_R2 = 0.75
 
 
 def _floats(v) -> list[float] | None:
@@ -183,7 +186,14 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
     ``v_j`` is the mean squared error of part ``j``'s clipped out-of-fold
     estimate over :data:`NOISE_FOLDS` contiguous folds of the training
     rows (attribute ``noise_var_``; a model saved before it existed
-    predicts without it).  Clipping halves the error of the rows whose part
+    predicts without it), and 0 for a part whose out-of-fold R^2 is below
+    :data:`NOISE_MIN_R2`: such an estimate is mostly the training mean (the
+    accelerometers alone barely see the in-phase parts, R^2 0.3-0.45), its
+    error the part itself rather than noise on it, and taking it out
+    pulled every estimate down (accelerometers alone, ds16a, 121 / 378
+    rad/s: 0.861 / 0.840 without a correction, 0.799 / 0.811 with every
+    part's, 0.865 / 0.845 with the seen parts' only; with both sensors
+    every part is seen, R^2 > 0.87).  Clipping halves the error of the rows whose part
     is near zero, so ``v_j`` is below the error's variance there, and the
     correction takes out somewhat less than a healthy run's bias, never
     more on average (``tests/test_pattern_estimator.py``).
@@ -248,6 +258,11 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
                                          codes[fit_rows] if codes is not None else None, feature_select)
                 oof[rest] = np.clip(inner.predict(X[rest]), 0.0, None).reshape(len(rest), -1)
             self.noise_var_ = np.mean((oof - parts) ** 2, axis=0)
+            # a part the features barely see is estimated near its training mean: its error is the part
+            # itself, not noise on it, and subtracting it would pull every estimate down
+            spread = np.var(parts, axis=0)
+            seen = self.noise_var_ < (1.0 - NOISE_MIN_R2) * np.where(spread > 0, spread, np.inf)
+            self.noise_var_ = np.where(seen, self.noise_var_, 0.0)
         self.n_parts_ = parts.shape[1]
         self.n_features_in_ = X.shape[1]
         return self

@@ -212,3 +212,15 @@ def test_the_noise_of_the_parts_is_taken_out_of_their_norm():
     big = np.array([[40.0, 40.0, 0.0, 0.0, 0.0]])
     shift = np.sqrt((reg.predict_parts(big) ** 2).sum()) - reg.predict(big)[0]
     assert 0.0 < shift < reg.noise_var_.sum() / (2 * 50.0)               # ~v / (2 E) at E = 57 µm
+
+
+def test_a_part_the_features_cannot_see_keeps_its_estimate_uncorrected():
+    import numpy as np
+
+    from planetvib.detect._patterns import PatternRegressor
+
+    rng = np.random.default_rng(4)
+    parts = rng.uniform(0.0, 20.0, size=(300, 2))
+    X = np.column_stack([parts[:, 0] + rng.normal(0.0, 1.0, 300), rng.normal(size=(300, 2))])  # part 1 unseen
+    reg = PatternRegressor().fit(X, parts)
+    assert reg.noise_var_[0] > 0.0 and reg.noise_var_[1] == 0.0
