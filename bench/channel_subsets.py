@@ -49,6 +49,20 @@ ds16a / ds16b: no gain that holds over both datasets, so the default stays 4:
 | tan0 + encoders | 0.975 (0.990) / 0.971 (0.969) | 0.990 (0.995) / 0.986 (0.992) | 2.24 / 2.10 µm |
 | encoders | 0.812 (0.807) / 0.792 (0.794) | 0.812 (0.820) / 0.861 (0.862) | 4.23 / 4.01 µm |
 
+After the pattern estimator's noise-bias correction (2026-12-25, ee6eabc: ``sqrt(max(sum p^2 - sum v/2, 0))``
+over the parts the features see, ``detect/_patterns.py``), windows of 4 revolutions, ds16a / ds16b, windows
+(file verdicts):
+
+| channels | 121 rad/s | 378 rad/s | MAE |
+| --- | --- | --- | --- |
+| all: rigid + tan0 + rad0 + encoders | 0.960 (0.990) / 0.963 (0.990) | 0.982 (0.984) / 0.989 (1.000) | 2.20 / 1.97 µm |
+| ring2 alpha_z, ax, ay + encoders | 0.969 (0.974) / 0.956 (0.971) | 0.982 (0.984) / 0.977 (0.992) | 2.48 / 2.21 µm |
+| tan0 + rad0 + encoders | 0.972 (0.979) / 0.965 (0.995) | 0.985 (0.990) / 0.990 (0.992) | 2.23 / 1.98 µm |
+| tan0 + encoders | 0.965 (0.974) / 0.960 (0.977) | 0.976 (0.990) / 0.988 (1.000) | 2.24 / 2.13 µm |
+| tan0 + rad0 | 0.842 (0.888) / 0.880 (0.898) | 0.842 (0.852) / 0.877 (0.898) | 5.11 / 4.68 µm |
+| tan0 | 0.841 (0.862) / 0.853 (0.865) | 0.822 (0.818) / 0.860 (0.878) | 5.31 / 5.08 µm |
+| encoders | 0.812 (0.810) / 0.740 (0.768) | 0.806 (0.839) / 0.852 (0.865) | 4.67 / 4.57 µm |
+
 Nothing here is timed.
 """
 from __future__ import annotations
