@@ -141,7 +141,7 @@ elif mode == "bookkeeping":
     shape = T._Saved(n_rows=1, families={"computed": ["time"], "skipped": {}}, features=("acc.rms",),
                      columns=("file", "window", "t_start_s", "acc.rms"))
     T._one = lambda task: (shape, "", [])          # no file read, no part written
-    T._stream_parts = lambda files, target, **kw: 0  # no table written
+    T._stream_parts = lambda files, target, **kw: None  # no table written
     rep = T.write_feature_table([args[0]], args[1], progress=False, layout="folder", jobs=1,
                                 checkpoint=args[1] + ".parts")
     rc = 0

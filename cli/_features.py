@@ -50,7 +50,7 @@ def add_parser(sub) -> None:
     fe.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _feature_output(text: str) -> Path:
+def _feature_output(text: str) -> tuple[Path, bool]:
     """``--output``: a file, or a folder (a path ending with a separator, or a feature folder there), in an
     existing folder, said before any work: ``(path, whether a folder)``."""
     from planetvib.features._table import _output_layout

@@ -65,8 +65,11 @@ SPEC_FILE = "dataset.json"
 MANIFEST_FILE = "manifest.parquet"
 #: Rows of a row group of ``manifest.parquet``: a reader of its rows in batches (``planetvib features``) decodes
 #: a whole row group at a time, so one group of every run made the feature stage's parent hold ~0.3 kB a run
-#: (+5.6 MB from 500 to 20,000 runs, ``bench/features_memory.py --bookkeeping``); the footer's entries of the
-#: groups, ~0.5 kB each a column, make groups of 1,024 rows cost about 1 MB at 100,000 runs.
+#: (reading a manifest of 500 / 20,000 runs in batches raised the RSS by 2.3 / 7.9 MB, with these groups 2.3
+#: / 4.3 MB; the bookkeeping's peak with the stubs of ``bench/features_memory.py --bookkeeping``, 500 / 5,000 /
+#: 20,000 runs: +11.7 / 14.2 / 17.6 MB before, +11.6 / 11.5 / 11.7 MB after, the report grouped too); the
+#: footer's entries of the groups, ~0.5 kB each a column, make groups of 1,024 rows cost about 1 MB at 100,000
+#: runs.
 MANIFEST_ROW_GROUP_ROWS = 1024
 RUNS_DIR = "runs"
 #: Version 2 added the encoder fields; a version-1 spec (every dataset made

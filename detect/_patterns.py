@@ -189,21 +189,36 @@ class PatternRegressor(RegressorMixin, BaseEstimator):
     predicts without it), and 0 for a part whose out-of-fold R^2 is below
     :data:`NOISE_MIN_R2`: such an estimate is mostly the training mean (the
     accelerometers alone barely see the in-phase parts, R^2 0.3-0.45), its
-    error the part itself rather than noise on it, and taking it out
-    pulled every estimate down (accelerometers alone, ds16a, 121 / 378
-    rad/s: 0.861 / 0.840 without a correction, 0.799 / 0.811 with every
-    part's, 0.865 / 0.845 with the seen parts' only; with both sensors
-    every part is seen, R^2 > 0.87).  Clipping halves the error of the rows whose part
-    is near zero, so ``v_j`` is below the error's variance there, and the
-    correction takes out somewhat less than a healthy run's bias, never
-    more on average (``tests/test_pattern_estimator.py``).
-    Measured (windows, held-out seeds, ring 2's rigid channels and the
-    encoders; the plain norm -> this): ds16a 0.960 -> 0.969 at 121 rad/s,
-    0.978 -> 0.982 at 378 rad/s, ds16b 0.956 -> 0.956 / 0.976 -> 0.977;
-    the held-out band 220-280 rad/s of a ``--speed-range 100:400`` dataset
-    (306 runs, both sensors) 0.875 -> 0.926.  ``v / 2`` was chosen over
-    ``v`` on ds16a and the bands 150-210 and 300-360 rad/s, and then
-    confirmed on ds16b and the band 220-280.
+    error the part itself rather than noise on it.  Clipping halves the
+    error of the rows whose part is near zero, so ``v_j`` is below the
+    error's variance there, and the correction takes out somewhat less than
+    a healthy run's bias, never more on average
+    (``tests/test_pattern_estimator.py``).
+
+    Measured, windows, the plain norm -> this, with the package itself:
+
+    * held-out seeds, ring 2's rigid channels and the encoders
+      (``python bench/channel_subsets.py``, its row "ring2 alpha_z, ax, ay +
+      encoders"), on ``planetvib generate -o ds16a --accelerometers 0
+      --seeds 16 --snr-db 20`` (288 runs; ds16b the same with
+      ``--base-seed 1``) and ``planetvib features``: ds16a 0.960 -> 0.969
+      at 121 rad/s, 0.978 -> 0.982 at 378 rad/s; ds16b 0.956 -> 0.956,
+      0.976 -> 0.977;
+    * the held-out band 220-280 rad/s, both sensor sets (``planetvib
+      evaluate ds15.parquet --model patterns --held-out-speeds 220:280``)
+      of ``planetvib generate --speed-range 100:400 --seeds 34 --snr-db 20
+      --duration 2 -o ds15`` (306 runs): 0.862 -> 0.917.
+
+    How the form was chosen, by a design script outside the package (a
+    ridge per part as here, predicted out of fold): ``v / 2`` over ``v``,
+    and the seen parts only over every part, on ds16a (held-out seeds;
+    ring 2's rigid channels and the encoders, and its accelerometers alone)
+    and on ds15 with the bands 150-210 and 300-360 rad/s held out (both
+    sensor sets); then confirmed on ds16b and the band 220-280.  With every
+    part corrected, the accelerometers alone on ds16a fell from 0.861 /
+    0.840 to 0.799 / 0.811 at 121 / 378 rad/s; with the seen parts only
+    they give 0.865 / 0.845, and with both sensor sets every part is seen
+    (R^2 > 0.87).
 
     Parameters
     ----------

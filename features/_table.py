@@ -693,10 +693,10 @@ def write_feature_table(
     written by the worker that computed them (on a dask cluster, whose
     workers may not see this folder, by the parent).  The parent keeps what
     it reports (reasons, warnings, the files of each kind but the most
-    common, one copy of each set of column names) and a few bytes a file; a dataset's manifest is
-    read from its file a batch of rows at a time, and the tasks are made
-    from it as the workers take them.  At the end the parts are streamed, in input order, into one
-    parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row group
+    common, one copy of each set of column names) and a few bytes a file;
+    a dataset's manifest is read from its file a batch of rows at a time,
+    and the tasks are made from it as the workers take them.  At the end
+    the parts are streamed, in input order, into one parquet file through :class:`pyarrow.parquet.ParquetWriter`, a row group
     of whole files holding at least ``rows_per_row_group`` rows, under the
     union of their columns (a column a file lacks is null there), written to
     a temporary name and renamed into place.  The parent holds one row group
@@ -722,7 +722,7 @@ def write_feature_table(
     the folder as one table, in order (``planetvib train`` and ``evaluate``
     take it as they take a file).
 
-    The table's ``attrs`` (the report, about 0.16 kB a file) go into the
+    The table's ``attrs`` (families, report, extraction options) go into the
     footer once (the first file's, in a folder); no Arrow schema is stored
     (which would hold them a second time): text columns read back in
     pyarrow as ``string``, not ``large_string``, and ``pandas.read_parquet``
@@ -747,8 +747,8 @@ def write_feature_table(
         (224 rows for 500, 708 for 5,000, 3,163 for 100,000) in a file, and
         :data:`FOLDER_FILE_ROWS` a file in a folder.
     attrs : mapping, optional
-        Added to the table's ``attrs`` (``planetvib features`` stores the
-        extraction options there, for scoring).
+        Added to the table's ``attrs``, over the ones it has (its
+        ``extraction`` is :func:`extraction_attrs` of ``options`` already).
     write_empty : bool
         Write the file when no input gave rows (a table without rows); False
         leaves ``path`` untouched then.
@@ -818,9 +818,8 @@ def write_feature_table(
                        read_options=read_options, options=options, checkpoint=parts, keep=keep,
                        parts_by_worker=scheduler is None)
         order = _collect(inputs, results, report)
-        del inputs                                     # the manifests' tables: not needed to write the table
         if order or write_empty:
-            # the parts' paths as text: pathlib would intern each name (see _read_manifest)
+            # the parts' paths as text: pathlib would intern each name (see _manifest_item)
             files = _Walk(lambda: (os.path.join(parts, f"{results.part_name(i)}.parquet") for i in order),
                           len(order))
             _stream_parts(files, target, feature_cols=_feature_order(results, order),
@@ -911,14 +910,13 @@ def _rows_per_group(n_rows: int) -> int:
 
 
 def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, rows_per_group: int,
-                  folder: bool = False) -> int:
+                  folder: bool = False) -> None:
     """Concatenate the part files into ``target`` a row group at a time, under the union of their columns.
 
     ``files`` is walked twice (the schemas, then the rows): a list, or a
     :class:`_Walk`.  With ``folder``, ``target`` becomes a folder of parquet
     files (a partitioned dataset) of one row group each, ``part-00000.parquet``
-    on, the first of them holding the attrs; else one parquet file.  Returns
-    the files written."""
+    on, the first of them holding the attrs; else one parquet file."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -929,7 +927,7 @@ def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, 
         table.attrs = attrs
         with (atomic_folder(target) if folder else atomic_path(target)) as tmp:
             table.to_parquet(tmp / _part_file(0) if folder else tmp, index=False)
-        return 1
+        return
     # one schema at a time: the parent never holds every file's schema
     unified, last = None, None
     for f in files:
@@ -956,16 +954,15 @@ def _stream_parts(files, target: Path, *, feature_cols: list[str], attrs: dict, 
                         writer.add_key_value_metadata(_attrs_metadata(attrs))
                 k += 1
             _fill_groups(files, schema, block, rows_per_group, write)
-        return k
+        return
     with atomic_path(target) as tmp:
-        # the attrs (the report: ~0.16 kB a file) go into the footer once, as the last rows are written; in the
+        # the attrs go into the footer once, as the last rows are written; in the
         # schema the writer kept them from the start, twice (the second time in the Arrow schema it stores,
         # which would also restore string columns as large_string rather than string: the same frame in pandas)
         with pq.ParquetWriter(tmp, schema, store_schema=False) as writer:
             _fill_groups(files, schema, block, rows_per_group,
                          lambda group: writer.write_table(group.table(), row_group_size=group.rows))
             writer.add_key_value_metadata(_attrs_metadata(attrs))
-    return 1
 
 
 def _fill_groups(files, schema, block: int, rows_per_group: int, write) -> None:
@@ -1301,24 +1298,24 @@ def _collect(inputs, results: _Results, report) -> array.array:
     arrays, then walked, and only the files of the kinds other than the
     most common are named."""
     kind_of: dict[int, int] = {}                    # shape index -> kind index
-    kinds: dict[str, int] = {}                      # the families as JSON -> kind index
-    report.family_kinds = []
+    index: dict[str, int] = {}                      # the families as JSON -> kind index
+    kinds: list[dict] = []
     for k, (fams, _, _) in enumerate(results.shapes):
         key = json.dumps(fams, sort_keys=True, default=str)
-        if key not in kinds:
-            kinds[key] = len(report.family_kinds)
-            report.family_kinds.append({"families": fams, "n_files": 0, "files": []})
-        kind_of[k] = kinds[key]
+        if key not in index:
+            index[key] = len(kinds)
+            kinds.append({"families": fams, "n_files": 0, "files": []})
+        kind_of[k] = index[key]
     first: dict[int, int] = {}                      # kind -> its first file's position, for the order
     for i in range(len(results.state)):
         if results.state[i] == _OK:
-            kind = report.family_kinds[kind_of[results.shape[i]]]
-            kind["n_files"] += 1
-            first.setdefault(kind_of[results.shape[i]], i)
+            k = kind_of[results.shape[i]]
+            kinds[k]["n_files"] += 1
+            first.setdefault(k, i)
     used = sorted(first, key=first.get)
-    common = max(used, key=lambda k: report.family_kinds[k]["n_files"]) if used else None
+    common = max(used, key=lambda k: kinds[k]["n_files"]) if used else None
     if common is not None:
-        report.family_kinds[common]["files"] = None
+        kinds[common]["files"] = None
     order = array.array("q")
     for i, (file, _, _) in enumerate(inputs):
         state = results.state[i]
@@ -1332,9 +1329,9 @@ def _collect(inputs, results: _Results, report) -> array.array:
         report.n_windows += results.rows[i]
         k = kind_of[results.shape[i]]
         if k != common:
-            report.family_kinds[k]["files"].append(file)
+            kinds[k]["files"].append(file)
         order.append(i)
-    report.family_kinds = [report.family_kinds[k] for k in used]
+    report.family_kinds = [kinds[k] for k in used]
     return order
 
 
