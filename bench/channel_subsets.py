@@ -63,6 +63,19 @@ over the parts the features see, ``detect/_patterns.py``), windows of 4 revoluti
 | tan0 | 0.841 (0.862) / 0.853 (0.865) | 0.822 (0.818) / 0.860 (0.878) | 5.31 / 5.08 µm |
 | encoders | 0.812 (0.810) / 0.740 (0.768) | 0.806 (0.839) / 0.852 (0.865) | 4.67 / 4.57 µm |
 
+With twice the runs (2026-12-25, at 03bb813): ds32, ``planetvib generate -o ds32 --accelerometers 0 --seeds 32
+--base-seed 2 --snr-db 20`` (576 runs), windows (file verdicts):
+
+| channels | 121 rad/s | 378 rad/s | MAE |
+| --- | --- | --- | --- |
+| all: rigid + tan0 + rad0 + encoders | 0.984 (1.000) | 0.989 (0.992) | 1.78 µm |
+| ring2 alpha_z, ax, ay + encoders | 0.972 (0.993) | 0.984 (0.987) | 1.94 µm |
+| tan0 + rad0 + encoders | 0.979 (0.996) | 0.989 (0.992) | 1.75 µm |
+| tan0 + encoders | 0.979 (0.997) | 0.984 (0.990) | 1.94 µm |
+| tan0 + rad0 | 0.856 (0.896) | 0.877 (0.883) | 4.65 µm |
+| tan0 | 0.863 (0.882) | 0.856 (0.868) | 5.01 µm |
+| encoders | 0.783 (0.798) | 0.849 (0.867) | 4.42 µm |
+
 Nothing here is timed.
 """
 from __future__ import annotations
