@@ -40,7 +40,15 @@ sums) do not determine; their sum they do.  Reproducible with the package
 itself, on the same dataset with ``seeds=32`` (576 runs):
 ``evaluate(table, model="patterns")`` gives 0.967 / 0.985 per
 window (0.979 / 0.987 per file), MAE 2.09 µm, with both sensor sets on
-held-out seeds.
+held-out seeds.  With the noise-bias correction of :class:`PatternRegressor`,
+on ring 2's rigid channels and the encoders (``python
+bench/channel_subsets.py``): 0.972 / 0.984 on ds32 (``planetvib generate
+-o ds32 --accelerometers 0 --seeds 32 --base-seed 2 --snr-db 20``, 576
+runs) and 0.961 / 0.988 on a second table of that size (the 16-seed ds16a
+and ds16b of :class:`PatternRegressor` together); what is left is the
+sequential parts' error per run, which no nuisance draw explains
+(``bench/pattern_residuals.py``), and a network instead of the ridge for
+those parts cuts it only with this many runs (``bench/nonlinear_parts.py``).
 
 Probabilities: a Gaussian of width ``sigma_um_`` around ``Ê``, integrated
 over each class's bin.  ``sigma_um_`` is the RMS of ``Ê`` against the
