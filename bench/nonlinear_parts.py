@@ -3,9 +3,9 @@
 A design study, not a model of the package: ``bench/pattern_residuals.py``
 shows that what is left of the pattern estimator's error is its own (no
 nuisance draw explains it), so a more flexible map from the features to the
-sequential parts might cut it.  This script compares, on the same folds as
-``planetvib evaluate`` (held-out dataset seeds, ``GroupKFold(5)``; or a
-held-out band of speeds), the package's estimator
+sequential parts might cut it.  This script compares, on held-out dataset seeds (the splitter of
+``planetvib evaluate``'s held-out seeds, ``GroupKFold(5)`` over
+``dataset_seed``) or a held-out band of speeds, the package's estimator
 (``planetvib.detect._patterns.PatternRegressor``: a ridge per part) with a
 hybrid: the same ridge for the in-phase parts, and for the sequential parts
 a multilayer perceptron (``sklearn.neural_network.MLPRegressor``, one
@@ -38,8 +38,14 @@ ridge -> hybrid):
 
 ds32: ``planetvib generate -o ds32 --accelerometers 0 --seeds 32
 --base-seed 2 --snr-db 20``; ds16a / ds16b: the same with ``--seeds 16``
-and base seeds 0 / 1, their tables concatenated with ds16b's
-``dataset_seed`` + 16; ds15x: ``planetvib generate --speed-range 100:400
+and base seeds 0 / 1 (``planetvib features`` of each), their tables
+concatenated with ds16b's seeds renumbered after ds16a's::
+
+    a, b = pd.read_parquet("ds16a.parquet"), pd.read_parquet("ds16b.parquet")
+    b["dataset_seed"] += 16
+    pd.concat([a, b], ignore_index=True).to_parquet("ds16ab.parquet")
+
+ ds15x: ``planetvib generate --speed-range 100:400
 --seeds 68 --base-seed 3 --snr-db 20 --duration 2``.  The network pays
 at 576 runs of two speeds (+0.010 at 121 rad/s on both tables), not at 288,
 and not over a speed range of 612 runs, where every band's runs are few:
@@ -61,11 +67,10 @@ from sklearn.neural_network import MLPRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
+from _pattern_table import DEFAULT_CHANNELS, load  # bench/_pattern_table.py (bench/ is first on sys.path)
 from planetvib import vocab
-from planetvib.detect._patterns import PatternRegressor, pattern_parts
+from planetvib.detect._patterns import PatternRegressor
 from planetvib.labels import DEFAULT_BINS, severity
-
-DEFAULT_CHANNELS = "ring2.alpha_z.,ring2.ax.,ring2.ay.,enc.,te."
 
 
 def network(hidden: int, alpha: float):
@@ -85,15 +90,7 @@ def main(argv=None) -> int:
     ap.add_argument("--alpha", type=float, default=3.0, help="the network's L2 penalty (default 3)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
-    df = pd.read_parquet(args.table).reset_index(drop=True)
-    keep = None if args.channels == "all" else tuple(p for p in args.channels.split(",") if p)
-    feats = [c for c in df.columns if vocab.is_feature_name(c)
-             and (keep is None or c.startswith(keep) or c == "input.speed_rad_s")]
-    X = df[feats].to_numpy(dtype=float, copy=True)
-    X[~np.isfinite(X)] = np.nan
-    P = pattern_parts(df)
-    if P is None:
-        raise SystemExit("the table has no pattern labels (pattern_in_phase_um, pattern_sequential_um)")
+    df, X, P = load(args.table, args.channels)
     S = P.shape[1] // 2
     names = list(DEFAULT_BINS.names)
     y = np.array([names.index(c) for c in df[vocab.LABEL_SEVERITY]])

@@ -2,8 +2,8 @@
 
 The pattern estimator (``planetvib.detect._patterns``) learns each planet
 set's in-phase and sequential part as a ridge of the features.  This script
-fits it on the same held-out-seed folds as ``planetvib evaluate``
-(``GroupKFold(5)`` over ``dataset_seed``) and prints, per nominal speed:
+fits it on held-out dataset seeds, with the splitter of ``planetvib
+evaluate``'s held-out seeds (``GroupKFold(5)`` over ``dataset_seed``) and prints, per nominal speed:
 
 1. each part's RMS error (µm, windows), the error of the estimate ``Ê``
    against the planets' RMS eccentricity, and the held-out-seed balanced
@@ -60,30 +60,29 @@ from sklearn.ensemble import RandomForestRegressor
 from sklearn.metrics import balanced_accuracy_score
 from sklearn.model_selection import GroupKFold, KFold, cross_val_predict
 
+from _pattern_table import DEFAULT_CHANNELS, load  # bench/_pattern_table.py (bench/ is first on sys.path)
 from planetvib import vocab
-from planetvib.detect._patterns import PatternRegressor, pattern_parts
+from planetvib.detect._patterns import PatternRegressor
 from planetvib.labels import DEFAULT_BINS, severity
-from planetvib.sim import load_preset, planet_set_members
+from planetvib.sim import load_preset, planet_set_dft
 
-DEFAULT_CHANNELS = ("ring2.alpha_z.", "ring2.ax.", "ring2.ay.", "enc.", "te.")
+#: More nominal speeds than this is a speed-range table, whose figures per nominal speed would be one run each.
+MAX_SPEEDS = 10
 
 
 def _list(v) -> list[float]:
     return [float(x) for x in vocab.label_list(v)]
 
 
-def complex_patterns(df: pd.DataFrame) -> np.ndarray:
-    """Per row, every planet set's complex patterns ``D_k`` (µm), as :func:`planetvib.sim.planet_set_patterns` takes them."""
-    out, cache = [], {}
-    for preset, e, ph in zip(df[vocab.LABEL_PRESET], df[vocab.LABEL_PLANET_ECCENTRICITY_UM],
-                             df[vocab.LABEL_PLANET_PHASE_DEG]):
-        if preset not in cache:
-            s = load_preset(preset)
-            psi = np.array([s.bodies[q].angle for q in s.planets])
-            cache[preset] = (list(planet_set_members(s).values()), psi)
-        members, psi = cache[preset]
-        e, ph = np.array(_list(e)), np.radians(_list(ph))
-        out.append(np.concatenate([np.fft.fft(e[i] * np.exp(1j * (ph[i] - psi[i]))) for i in members]))
+def complex_patterns(rows: pd.DataFrame) -> np.ndarray:
+    """Per row, every planet set's complex patterns ``D_k`` (µm, :func:`planetvib.sim.planet_set_dft`), in a row."""
+    systems, out = {}, []
+    for preset, e, ph in zip(rows[vocab.LABEL_PRESET], rows[vocab.LABEL_PLANET_ECCENTRICITY_UM],
+                             rows[vocab.LABEL_PLANET_PHASE_DEG]):
+        if preset not in systems:
+            systems[preset] = load_preset(preset)
+        system = systems[preset]
+        out.append(np.concatenate(planet_set_dft(system, np.array(_list(e)) * 1e-6, np.radians(_list(ph)))) * 1e6)
     return np.array(out)
 
 
@@ -96,19 +95,17 @@ def _r2(F: np.ndarray, y: np.ndarray) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("table", help="a feature table (planetvib features) of a generated dataset")
-    ap.add_argument("--channels", default=",".join(DEFAULT_CHANNELS),
-                    help="feature-name prefixes to keep, comma separated (default ring 2's rigid channels + encoders)")
+    ap.add_argument("--channels", default=DEFAULT_CHANNELS,
+                    help="feature-name prefixes to keep, comma separated, or 'all' (default ring 2's rigid channels + "
+                         "encoders)")
     ap.add_argument("--json", help="write the figures here")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
-    keep = tuple(p for p in args.channels.split(",") if p)
-    df = pd.read_parquet(args.table).reset_index(drop=True)
-    feats = [c for c in df.columns if vocab.is_feature_name(c) and (c.startswith(keep) or c == "input.speed_rad_s")]
-    X = df[feats].to_numpy(dtype=float, copy=True)
-    X[~np.isfinite(X)] = np.nan
-    P = pattern_parts(df)
-    if P is None:
-        raise SystemExit("the table has no pattern labels (pattern_in_phase_um, pattern_sequential_um)")
+    df, X, P = load(args.table, args.channels)
+    speed = df[vocab.LABEL_SPEED_NOMINAL_RAD_S].to_numpy(dtype=float)
+    if len(np.unique(speed)) > MAX_SPEEDS:
+        raise SystemExit(f"{args.table}: {len(np.unique(speed))} nominal speeds; the figures are per nominal speed, "
+                         f"for a table of a few (a --speeds dataset, at most {MAX_SPEEDS})")
     run = pd.factorize(df["file"])[0]
     seeds = df[vocab.LABEL_DATASET_SEED].to_numpy()
     oof = np.full_like(P, np.nan)
@@ -117,17 +114,16 @@ def main(argv=None) -> int:
         reg = PatternRegressor().fit(X[tr], P[tr])
         oof[te], est[te] = reg.predict_parts(X[te]), reg.predict(X[te])
     rms = np.sqrt(np.sum(P ** 2, axis=1))
-    D = complex_patterns(df)
     first = pd.Series(np.arange(len(df))).groupby(run).first().to_numpy()
+    D = complex_patterns(df.loc[first])
     n_sets = P.shape[1] // 2
-    ang, mag = np.angle(D[first]), np.abs(D[first]) ** 2
+    ang, mag = np.angle(D), np.abs(D) ** 2
     pairs = [(i, j) for i in range(D.shape[1]) for j in range(i + 1, D.shape[1])]
     phases = np.column_stack([mag / np.maximum(mag.sum(axis=1, keepdims=True), 1e-12)]
                              + [f(ang[:, i] - ang[:, j]) for i, j in pairs for f in (np.cos, np.sin)])
     enc_cols = [c for c in df.columns if c.startswith("encoder_") and c.endswith(("_arcsec", "_deg"))]
     encoders = df.loc[first, enc_cols].to_numpy(dtype=float) if enc_cols else None
     nuisance = df.loc[first, [vocab.LABEL_LOAD_NM, vocab.LABEL_SPEED_RAD_S]].to_numpy(dtype=float)
-    speed = df[vocab.LABEL_SPEED_NOMINAL_RAD_S].to_numpy(dtype=float)
     names = list(DEFAULT_BINS.names)
     out = {}
     for v in np.unique(speed):

@@ -16,8 +16,8 @@ modes, static_equilibrium, ModalResult
 Scenario, simulate, Simulation, characteristic_frequencies, planet_arrays
     Dynamic simulation of a run and its sensor signals; a scenario's
     per-planet eccentricities (m) and phases (rad) on a system.
-planet_set_members, planet_set_patterns, in_phase_share, pattern_labels
-    How planet eccentricities split into cyclic patterns, and the share in
+planet_set_members, planet_set_dft, planet_set_patterns, in_phase_share, pattern_labels
+    How planet eccentricities split into cyclic patterns (complex, or their energies), and the share in
     the in-phase pattern that a ring sensor barely sees.
 plot_mesh_stiffness
 EncoderSpec, EncoderErrors, draw_encoder_errors, encoder_edges, encoder_track,
@@ -32,8 +32,8 @@ from planetvib.sim._simulate import Simulation, characteristic_frequencies, plan
 from planetvib.sim._system import System, load_preset, load_system, preset_names
 from planetvib.sim._modal import ModalResult, modes, static_equilibrium
 from planetvib.sim._plots import plot_mesh_stiffness
-from planetvib.sim._patterns import (in_phase_share, pattern_labels, pattern_labels_of_run, planet_set_members,
-                                     planet_set_patterns)
+from planetvib.sim._patterns import (in_phase_share, pattern_labels, pattern_labels_of_run, planet_set_dft,
+                                     planet_set_members, planet_set_patterns)
 from planetvib.sim._encoder import (EncoderErrors, EncoderSpec, draw_encoder_errors, encoder_edges, encoder_labels,
                                     encoder_track, encoder_tracks, resolve_encoder_members, runout_arcsec)
 
@@ -44,7 +44,8 @@ __all__ = [
     "System", "load_preset", "load_system", "preset_names",
     "ModalResult", "modes", "static_equilibrium",
     "Scenario", "Simulation", "characteristic_frequencies", "planet_arrays", "simulate",
-    "planet_set_members", "planet_set_patterns", "in_phase_share", "pattern_labels", "pattern_labels_of_run",
+    "planet_set_members", "planet_set_dft", "planet_set_patterns", "in_phase_share", "pattern_labels",
+    "pattern_labels_of_run",
     "plot_mesh_stiffness",
 ]
 __all__ += ["EncoderSpec", "EncoderErrors", "draw_encoder_errors", "encoder_edges", "encoder_track",

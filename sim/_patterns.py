@@ -40,7 +40,8 @@ import numpy as np
 from planetvib import vocab
 from planetvib.errors import ConfigError
 
-__all__ = ["planet_set_members", "planet_set_patterns", "in_phase_share", "pattern_labels", "pattern_labels_of_run"]
+__all__ = ["planet_set_members", "planet_set_dft", "planet_set_patterns", "in_phase_share", "pattern_labels",
+           "pattern_labels_of_run"]
 
 
 def planet_set_members(system) -> dict[str, list[int]]:
@@ -61,6 +62,54 @@ def planet_set_members(system) -> dict[str, list[int]]:
         sets.setdefault(system.bodies[p].planet_set, []).append(i)
     return {name: sorted(m, key=lambda i: system.bodies[planets[i]].angle % (2 * np.pi))
             for name, m in sets.items()}
+
+
+def planet_set_dft(system, eccentricity_m, phase_rad) -> list[np.ndarray]:
+    """The complex cyclic patterns ``D_k`` (m) of each planet set, ``k = 0 .. N-1`` (module docstring).
+
+    Parameters
+    ----------
+    system : planetvib.sim.System
+    eccentricity_m : array_like, shape (n_planets,)
+        Each planet's eccentricity (m), in the order of ``system.planets``.
+    phase_rad : array_like, shape (n_planets,)
+        Each planet's initial eccentricity direction (rad, carrier frame),
+        as ``Scenario.planet_phase_deg`` in radians.
+
+    Returns
+    -------
+    list of ndarray
+        One complex array per planet set (in the order of the sets' first
+        planets, planets in increasing carrier angle,
+        :func:`planet_set_members`), of length N, index 0 the in-phase
+        pattern: ``D_k = sum_n E_n exp(i (eps_n - psi_n)) exp(-2 pi i k n / N)``.
+
+    Examples
+    --------
+    Lin & Parker's set of four planets: all four eccentric by 10 µm along
+    their own radial lines are one in-phase pattern of ``N x 10`` µm.
+
+    >>> import numpy as np
+    >>> from planetvib.sim import load_preset, planet_set_dft
+    >>> s = load_preset("lin_parker_1999")
+    >>> radial = np.array([s.bodies[p].angle for p in s.planets])
+    >>> [np.round(d * 1e6, 3) for d in planet_set_dft(s, np.full(4, 10e-6), radial)]
+    [array([40.+0.j,  0.+0.j,  0.+0.j,  0.+0.j])]
+    """
+    planets = list(system.planets)
+    e = np.asarray(eccentricity_m, dtype=float)
+    ph = np.asarray(phase_rad, dtype=float)
+    for name, v in (("eccentricity_m", e), ("phase_rad", ph)):
+        if v.shape != (len(planets),) or not np.all(np.isfinite(v)):
+            raise ConfigError(name, v.tolist() if v.ndim else float(v),
+                              f"{len(planets)} finite values, one per planet")
+    if np.any(e < 0):
+        raise ConfigError("eccentricity_m", e.tolist(), "values >= 0 m")
+    out = []
+    for idx in planet_set_members(system).values():
+        psi = np.array([system.bodies[planets[i]].angle for i in idx])
+        out.append(np.fft.fft(e[idx] * np.exp(1j * (ph[idx] - psi))))
+    return out
 
 
 def planet_set_patterns(system, eccentricity_m, phase_rad) -> list[np.ndarray]:
@@ -97,21 +146,7 @@ def planet_set_patterns(system, eccentricity_m, phase_rad) -> list[np.ndarray]:
     >>> [np.round(d * 1e12, 3) for d in planet_set_patterns(s, np.full(4, 10e-6), radial)]
     [array([400.,   0.,   0.,   0.])]
     """
-    planets = list(system.planets)
-    e = np.asarray(eccentricity_m, dtype=float)
-    ph = np.asarray(phase_rad, dtype=float)
-    for name, v in (("eccentricity_m", e), ("phase_rad", ph)):
-        if v.shape != (len(planets),) or not np.all(np.isfinite(v)):
-            raise ConfigError(name, v.tolist() if v.ndim else float(v),
-                              f"{len(planets)} finite values, one per planet")
-    if np.any(e < 0):
-        raise ConfigError("eccentricity_m", e.tolist(), "values >= 0 m")
-    out = []
-    for idx in planet_set_members(system).values():
-        psi = np.array([system.bodies[planets[i]].angle for i in idx])
-        z = e[idx] * np.exp(1j * (ph[idx] - psi))
-        out.append(np.abs(np.fft.fft(z)) ** 2 / len(idx))
-    return out
+    return [np.abs(d) ** 2 / len(d) for d in planet_set_dft(system, eccentricity_m, phase_rad)]
 
 
 def in_phase_share(system, eccentricity_m, phase_rad) -> list[float]:
